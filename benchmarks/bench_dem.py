@@ -8,10 +8,15 @@ gravity 9.81, walls x = 0, x = W, y = 0, dt = 2e-5 s, skin 0.005 m rebuilt when 
 has moved more than half the skin; 2,000 warm-up steps (not timed), then the timed run.
 
 Prints particle-steps per second (N × steps / loop time) for numba with 1 and 2 threads
-and for LAMMPS on 1 and 2 MPI ranks (median of --repeats), their ratios, the engine's
+and for LAMMPS on 1 and 2 MPI ranks, their ratios, the engine's
 memory per particle, the scaling from 2,500 to 40,000 disks (packings beyond 10,000 are
 the 10,000 packing tiled side by side), and the paper-scale biaxial test's wall time.
 Figures are printed, not asserted. LAMMPS is skipped if ``lmp`` is not on PATH.
+
+The speed of this (virtual, shared) machine drifts by ±15 % from minute to minute, so
+the engines are run interleaved, numba-1, LAMMPS-1, numba-2, LAMMPS-2 in each of the
+--repeats rounds: each ratio is formed within a round, and the median over the rounds
+is reported with its range.
 
     python benchmarks/bench_dem.py [--steps 20000] [--repeats 3] [--quick] [--no-biaxial]
 """
@@ -35,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PEERS = ROOT.parent / "shared" / "peers" / "lammps"
 sys.path.insert(0, str(ROOT / "src"))
 
+ENGINES = ("numba-1", "lammps-1", "numba-2", "lammps-2")
 LOOP_RE = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
@@ -129,13 +135,24 @@ def lammps_pss(data_file: Path, width: float, ranks: int, warm: int, steps: int)
     }
 
 
-def median_of(fn, repeats: int) -> dict | None:
-    runs = [fn() for _ in range(repeats)]
-    if any(r is None for r in runs):
+def median_run(runs: list[dict | None]) -> dict | None:
+    """The run with the median speed (None if any run was skipped)."""
+    if not runs or any(r is None for r in runs):
         return None
-    best = sorted(runs, key=lambda r: r["pss"])[len(runs) // 2]
+    best = dict(sorted(runs, key=lambda r: r["pss"])[len(runs) // 2])
     best["all"] = [r["pss"] for r in runs]
     return best
+
+
+def ratio_line(label: str, num: list[dict | None], den: list[dict | None], goal: str = "") -> str:
+    """Median and range of the per-round ratios num/den."""
+    rs = [a["pss"] / b["pss"] for a, b in zip(num, den, strict=True) if a and b]
+    if not rs:
+        return f"{label}: skipped"
+    rs.sort()
+    med = rs[len(rs) // 2]
+    rng = f" (rounds: {', '.join(f'{r:.2f}' for r in rs)})" if len(rs) > 1 else ""
+    return f"{label}: {med:.2f}{rng}{goal}"
 
 
 def main() -> None:
@@ -167,16 +184,17 @@ def main() -> None:
     d10 = read_lammps_data(f10)
     numba_pss(d10, 2.5, 1, 10, 10)  # compile
     print(numba.threading_layer())
-    print(f"\n== peer problem, 10,000 disks, {args.steps} timed steps, median of {args.repeats} ==")
-    res = {}
-    for th in (1, 2):
-        res[f"numba-{th}"] = median_of(lambda th=th: numba_pss(d10, 2.5, th, args.warm, args.steps),
-                                       args.repeats)  # fmt: skip
-    if not args.no_lammps:
-        for rk in (1, 2):
-            res[f"lammps-{rk}"] = median_of(
-                lambda rk=rk: lammps_pss(f10, 2.5, rk, args.warm, args.steps), args.repeats
-            )
+    print(f"\n== peer problem, 10,000 disks, {args.steps} timed steps, {args.repeats} "
+          "interleaved rounds ==")  # fmt: skip
+    runs: dict[str, list[dict | None]] = {k: [] for k in ENGINES}
+    for _ in range(args.repeats):
+        for k in ENGINES:
+            kind, width = k.split("-")
+            if kind == "numba":
+                runs[k].append(numba_pss(d10, 2.5, int(width), args.warm, args.steps))
+            elif not args.no_lammps:
+                runs[k].append(lammps_pss(f10, 2.5, int(width), args.warm, args.steps))
+    res = {k: median_run(v) for k, v in runs.items()}
     print(
         f"{'engine':<12} {'particle-steps/s':>17} {'loop time':>10} {'z':>6} "
         f"{'KE [J]':>10} {'ymax':>8}"
@@ -187,14 +205,17 @@ def main() -> None:
             continue
         print(f"{k:<12} {r['pss']:17.3e} {r['time']:10.2f} {r['coordination']:6.3f} "
               f"{r['ke']:10.3e} {r['ymax']:8.4f}")  # fmt: skip
-    n1, n2, l1 = res["numba-1"], res["numba-2"], res.get("lammps-1")
-    print(f"\nnumba 2 threads / 1 thread: {n2['pss'] / n1['pss']:.2f}")
+    n1, l1 = res["numba-1"], res.get("lammps-1")
+    print("\nratios within a round, median over the rounds:")
+    print(ratio_line("  numba 2 threads / 1 thread", runs["numba-2"], runs["numba-1"],
+                     "  (goal >= 1.7)"))  # fmt: skip
     if l1 is not None:
-        print(f"numba 1 thread / LAMMPS 1 rank: {n1['pss'] / l1['pss']:.2f}  (goal >= 3)")
-        print(f"numba 2 threads / LAMMPS 1 rank: {n2['pss'] / l1['pss']:.2f}  (goal >= 5.1)")
-    l2 = res.get("lammps-2")
-    if l2 is not None:
-        print(f"numba 2 threads / LAMMPS 2 ranks: {n2['pss'] / l2['pss']:.2f}")
+        print(ratio_line("  numba 1 thread / LAMMPS 1 rank", runs["numba-1"], runs["lammps-1"],
+                         "  (goal >= 3)"))  # fmt: skip
+        print(ratio_line("  numba 2 threads / LAMMPS 1 rank", runs["numba-2"], runs["lammps-1"],
+                         "  (goal >= 5.1)"))  # fmt: skip
+    if res.get("lammps-2") is not None:
+        print(ratio_line("  numba 2 threads / LAMMPS 2 ranks", runs["numba-2"], runs["lammps-2"]))
     print(f"engine memory: {n1['bytes_per_particle']:.0f} bytes per disk (all arrays)")
 
     print("\n== scaling (numba; 20k and 40k: the 10k packing tiled side by side) ==")

@@ -164,6 +164,53 @@ def test_checkpoint_resume_is_bit_identical(tmp_path):
     assert not list(tmp_path.glob("*.tmp-*"))  # atomic write left no temporary
 
 
+def test_from_state_continues_bit_identically(tmp_path):
+    """Simulation.from_state(checkpoint, material, walls) rebuilds an engine without the
+    original constructor arguments; it continues exactly like the saved one."""
+    ref, _ = _small_specimen()
+    ref.advance(1500)
+    a, _ = _small_specimen()
+    a.advance(700)
+    arrays, _ = io.load_checkpoint(io.save_checkpoint(tmp_path / "ck.npz", a.state_dict(), {}))
+    b = Simulation.from_state(arrays, Material(**a.material.to_dict()), a.walls)
+    assert b.unbalanced_ratio() == a.unbalanced_ratio()  # last contact forces restored
+    b.advance(800)
+    for u, v in zip(_fingerprint(ref), _fingerprint(b), strict=True):
+        assert np.array_equal(u, v)
+
+
+def test_contact_forces_survive_a_rebuild_due_on_the_last_step():
+    """When the last step of an advance invalidates the lists, the rebuild waits for the
+    next advance: the contact forces read in between (coordination, unbalanced ratio)
+    belong to the lists they were computed on instead of being zeroed."""
+    sim, _ = _small_specimen()
+    sim.skin = 1e-9  # every step of a moving packing invalidates the lists
+    sim.update_params()
+    pending = 0
+    for _ in range(50):
+        sim.advance(1)
+        if sim.rebuild_pending:
+            pending += 1
+            assert np.count_nonzero(sim.pfn) > 0
+            assert np.isfinite(sim.unbalanced_ratio())
+    assert pending > 0
+
+
+def test_ctrl_c_is_held_until_the_block_ends():
+    """SIGINT inside interrupts_deferred() runs the block to its end, then raises
+    KeyboardInterrupt (so an interrupted advance leaves a consistent state)."""
+    import os
+    import signal
+
+    from earthpressure.plugins.dem_numba.engine import interrupts_deferred
+
+    done = []
+    with pytest.raises(KeyboardInterrupt), interrupts_deferred():
+        os.kill(os.getpid(), signal.SIGINT)
+        done.append("after the signal")
+    assert done == ["after the signal"]
+
+
 def test_dt_above_critical_is_refused():
     """dt > sqrt(m_min/k_max) raises SimulationError before any step."""
     mat = Material(kn=1e7, ks=0.75e7, mu=0.5, density=RHO)

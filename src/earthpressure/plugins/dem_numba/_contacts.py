@@ -1,8 +1,10 @@
 """Contact forces of the PFC linear model (disk-disk and disk-wall), one entry at a time.
 
-Each pair (or disk-wall candidate) is evaluated once, by exactly one iteration of a
-parallel loop that writes only that entry's slots: the loop has no shared writes. The
-per-particle sums are formed afterwards by a gather in a fixed order (see _integrate).
+Each pair (or disk-wall candidate) is evaluated once and writes only that entry's slots,
+so any split of the pair list into blocks run by different threads gives the same bits.
+The kernels are serial over a range of entries; _integrate runs them on one range (one
+thread) or on one block per thread. The per-particle sums are formed afterwards by a
+gather in a fixed order (see _integrate).
 
 Linear model (PFC 2D; Itasca's "linear" contact model):
   normal   F_n = k_n·U_n − c_n·v_n         U_n overlap, v_n normal relative velocity
@@ -28,9 +30,9 @@ P_SERVO_GAIN, P_SERVO_VMAX, P_NOTENSION, P_SERVO_INT = 12, 13, 14, 15
 N_PRM = 16
 
 
-@pnjit
-def pair_forces(prm, P, pi, pj, pcoef, ps, pm, po, pfn):
-    """Forces of every disk pair.
+@njit
+def pair_forces(lo, hi, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
+    """Forces of the disk pairs lo ≤ k < hi.
 
     Writes po[k] = (force on i [x, y], torque on i, torque on j) (force on j: −force on
     i), pfn[k] = normal force (0 if not touching); updates the springs ps[k], pm[k].
@@ -42,7 +44,8 @@ def pair_forces(prm, P, pi, pj, pcoef, ps, pm, po, pfn):
     mu = prm[P_MU]
     mur = prm[P_MUR]
     notension = prm[P_NOTENSION] > 0.0
-    for k in prange(pi.shape[0]):
+    ksdt = ks * dt
+    for k in range(lo, hi):
         i = pi[k]
         j = pj[k]
         dx = P[j, 0] - P[i, 0]
@@ -59,7 +62,7 @@ def pair_forces(prm, P, pi, pj, pcoef, ps, pm, po, pfn):
             pfn[k] = 0.0
             continue
         dist = np.sqrt(d2)
-        inv = 1.0 / dist
+        inv = dist * (1.0 / d2)  # = 1/dist, with the sqrt and the division in parallel
         nx = dx * inv
         ny = dy * inv
         un = rs - dist
@@ -74,7 +77,7 @@ def pair_forces(prm, P, pi, pj, pcoef, ps, pm, po, pfn):
         fn = fel - pcoef[k, 0] * vn
         if notension:
             fn = max(fn, 0.0)
-        st = ps[k] + ks * vt * dt  # trial shear force on i along t
+        st = ps[k] + ksdt * vt  # trial shear force on i along t
         smax = mu * fel
         if st > smax:  # sliding: spring capped, shear dashpot inactive (PFC)
             s = smax

@@ -3,6 +3,12 @@
 ``run_chunk`` advances up to ``nsteps`` steps and returns early (with flag 1) as soon as
 the neighbour lists become invalid, so that Python rebuilds them and calls it again.
 
+Threads: with one thread the pair and gather kernels run as plain serial loops (a
+parallel region, even of one thread, costs about 20 % of a step here); with T threads
+the pair list and the disks are cut into T contiguous blocks, one per thread. Every
+entry is computed by the same code whatever the split, so results are the same bits
+for any thread count.
+
 Update (PFC's centred differences = leapfrog): with forces F(t) from x(t) and v(t−dt/2),
   v(t+dt/2) = v(t−dt/2) + dt·F_d(t)/m,  x(t+dt) = x(t) + dt·v(t+dt/2)  (same for ω, θ),
 where F_d = F − α·|F|·sign(v) per component is Cundall's local damping (α = 0 off).
@@ -32,14 +38,15 @@ def _sign(a):
     return (a > 0.0) - (a < 0.0)
 
 
-@pnjit
-def gather_integrate(prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf, qt, d2):
-    """Per disk: sum its pair and wall entries in a fixed order, damp, update."""
+@njit
+def gather_integrate(lo, hi, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf,
+                     qt, d2):  # fmt: skip
+    """Disks lo ≤ i < hi: sum the pair and wall entries in a fixed order, damp, update."""
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     gx = prm[P_GX]
     gy = prm[P_GY]
-    for i in prange(P.shape[0]):
+    for i in range(lo, hi):
         fx = mass[i] * gx
         fy = mass[i] * gy
         t = 0.0
@@ -75,6 +82,26 @@ def gather_integrate(prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qst
         ex = P[i, 0] - xb[i, 0]
         ey = P[i, 1] - xb[i, 1]
         d2[i] = ex * ex + ey * ey
+
+
+@pnjit
+def pair_blocks(kb, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
+    """pair_forces on the blocks kb[b] ≤ k < kb[b + 1], one block per thread."""
+    for b in prange(kb.shape[0] - 1):
+        pair_forces(kb[b], kb[b + 1], prm, P, pi, pj, pcoef, ps, pm, po, pfn)
+
+
+@pnjit
+def gather_blocks(ib, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf, qt, d2):
+    """gather_integrate on the disk blocks ib[b] ≤ i < ib[b + 1], one block per thread."""
+    for b in prange(ib.shape[0] - 1):
+        gather_integrate(ib[b], ib[b + 1], prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
+                         po, qstart, qf, qt, d2)  # fmt: skip
+
+
+def blocks(n: int, threads: int) -> np.ndarray:
+    """Bounds of ``threads`` contiguous blocks of n entries (int64, length threads + 1)."""
+    return np.linspace(0, n, max(1, threads) + 1).round().astype(np.int64)
 
 
 @njit
@@ -146,21 +173,34 @@ def servo_and_move(prm, wp0, wp1, wv, wkn, wmode, wtarget, wnorm, wlref, wF, wnc
 
 @njit
 def run_chunk(
-    nsteps, prm, P, rot, f, tq, mass, xb, d2,
+    nsteps, kb, ib, prm, P, rot, f, tq, mass, xb, d2,
     pi, pj, pcoef, ps, pm, po, pfn, pstart, jstart, jidx,
     qi, qw, qs, qm, qf, qt, qc, qfn, qstart,
     wp0, wp1, wv, wkn, wks, wmu, wmode, wtarget, wnorm, wlref, wF, wM, wnc, wdisp, wint,
 ):  # fmt: skip
-    """Advance up to nsteps; returns (steps done, 1 if the lists must be rebuilt else 0)."""
+    """Advance up to nsteps; returns (steps done, 1 if the lists must be rebuilt else 0).
+
+    kb, ib: block bounds of the pairs and of the disks (see :func:`blocks`); one block
+    runs serially in this thread, several run one per thread.
+    """
+    serial = kb.shape[0] == 2 and ib.shape[0] == 2
     half = 0.5 * prm[P_SKIN]
     half2 = half * half
     skin = prm[P_SKIN]
     for s in range(nsteps):
-        pair_forces(prm, P, pi, pj, pcoef, ps, pm, po, pfn)
+        if serial:
+            pair_forces(0, pi.shape[0], prm, P, pi, pj, pcoef, ps, pm, po, pfn)
+        else:
+            pair_blocks(kb, prm, P, pi, pj, pcoef, ps, pm, po, pfn)
         wall_forces(prm, P, mass, qi, qw, wp0, wp1, wv, wkn, wks, wmu, qs, qm, qf, qt, qc, qfn)
         wall_reduce(qw, qf, qc, qfn, wp0, wp1, wF, wM, wnc)
         servo_and_move(prm, wp0, wp1, wv, wkn, wmode, wtarget, wnorm, wlref, wF, wnc, wdisp, wint)
-        gather_integrate(prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf, qt, d2)
+        if serial:
+            gather_integrate(0, P.shape[0], prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
+                             po, qstart, qf, qt, d2)  # fmt: skip
+        else:
+            gather_blocks(ib, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf,
+                          qt, d2)  # fmt: skip
         dmax2 = 0.0
         for i in range(d2.shape[0]):
             if d2[i] > dmax2:

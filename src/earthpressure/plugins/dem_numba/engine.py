@@ -9,11 +9,15 @@ formed in a fixed order, independent of the number of threads).
 from __future__ import annotations
 
 import math
+import signal
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 
 from earthpressure.errors import InvalidInputError, SimulationError
@@ -25,6 +29,29 @@ __all__ = ["OVERLAP_LIMIT", "Material", "Simulation", "Wall", "contact_stiffness
 
 #: largest overlap / smaller radius before a run is stopped (SimulationError "overlap")
 OVERLAP_LIMIT = 0.9
+
+
+@contextmanager
+def interrupts_deferred() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) until the block ends, then raise KeyboardInterrupt.
+
+    Compiled kernels do not see signals: Python raises the KeyboardInterrupt at the next
+    bytecode after a kernel returns, which could be between the kernel and the step
+    counter's update. Inside this block the state stays consistent, so that a
+    checkpoint written on Ctrl-C continues exactly. (Only in the main thread, where
+    Python delivers signals.)
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda signum, frame: caught.append(signum))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if caught:
+        raise KeyboardInterrupt
 
 
 def contact_stiffness(k_a: float, k_b: float, convention: str) -> float:
@@ -178,6 +205,9 @@ class Simulation:
         #: renumber the disks in spatial order every this many list builds (0 = never)
         self.sort_every = 25
         self.n_builds = 0
+        #: the last step of an ``advance`` flagged the lists: rebuilt at the start of the
+        #: next one, so that the contact forces read between chunks belong to the lists
+        self.rebuild_pending = False
         self.rebuild()
 
     # ------------------------------------------------------------------ set-up
@@ -281,6 +311,7 @@ class Simulation:
         packing deforms; ``ids`` keeps each disk's original number.
         """
         self.n_builds += 1
+        self.rebuild_pending = False
         if self.sort_every and self.n_builds % self.sort_every == 0 and self.pi.shape[0]:
             self.reorder()
             return
@@ -351,8 +382,11 @@ class Simulation:
 
     # ---------------------------------------------------------------- running
     def _chunk(self, n: int) -> tuple[int, int]:
+        threads = numba.get_num_threads()
+        kb = _integrate.blocks(self.pi.shape[0], threads)
+        ib = _integrate.blocks(self.x.shape[0], threads)
         return _integrate.run_chunk(
-            n, self.prm, self.P, self.rot, self.f, self.tq, self.mass, self.xb, self.d2,
+            n, kb, ib, self.prm, self.P, self.rot, self.f, self.tq, self.mass, self.xb, self.d2,
             self.pi, self.pj, self.pcoef, self.ps, self.pm, self.po, self.pfn,
             self.pstart, self.jstart, self.jidx,
             self.qi, self.qw, self.qs, self.qm, self.qf, self.qt, self.qc, self.qfn,
@@ -363,21 +397,32 @@ class Simulation:
         )  # fmt: skip
 
     def advance(self, nsteps: int, *, check: bool = True) -> None:
-        """Advance exactly nsteps steps (rebuilding lists when needed), then check."""
+        """Advance exactly nsteps steps (rebuilding lists when needed), then check.
+
+        Ctrl-C is held until the steps are done (see :func:`interrupts_deferred`)."""
+        with interrupts_deferred():
+            self._advance(nsteps)
+        if check:
+            self.check()
+
+    def _advance(self, nsteps: int) -> None:
         self.prm[_contacts.P_DT] = self.dt
         left = int(nsteps)
         t0 = time.perf_counter()
+        if self.rebuild_pending and left > 0:
+            self.rebuild()
         while left > 0:
             done, flag = self._chunk(left)
             left -= done
             self.step += done
             self.time += done * self.dt
             if flag:
-                self.rebuild()
+                if left > 0:
+                    self.rebuild()
+                else:
+                    self.rebuild_pending = True
         self.stats.kernel_time += time.perf_counter() - t0
         self.stats.steps += int(nsteps)
-        if check:
-            self.check()
 
     def check(self) -> None:
         """Stop with SimulationError on NaN, escaping disks or excessive overlap."""
@@ -523,7 +568,8 @@ class Simulation:
         prm = self.prm.copy()
         prm[_contacts.P_ALPHA] = 0.0
         _contacts.pair_forces(
-            prm, self.P, self.pi, self.pj, self.pcoef, self.ps, self.pm, self.po, self.pfn,
+            0, self.pi.shape[0], prm, self.P, self.pi, self.pj, self.pcoef, self.ps, self.pm,
+            self.po, self.pfn,
         )  # fmt: skip
         _contacts.wall_forces(
             prm, self.P, self.mass, self.qi, self.qw, self.wp0,
@@ -624,25 +670,60 @@ class Simulation:
         "wF", "wM", "wnc", "wdisp", "wint", "prm",
     )  # fmt: skip
 
+    #: the last evaluated contact forces (read between chunks: unbalanced ratio,
+    #: measurement circles, coordination); restored with the state when present
+    _FORCES = ("po", "pfn", "qf", "qt", "qc", "qfn")
+
     def state_dict(self) -> dict[str, np.ndarray]:
-        d = {k: np.array(getattr(self, k)) for k in self._STATE}
+        d = {k: np.array(getattr(self, k)) for k in self._STATE + self._FORCES}
         d["scalars"] = np.array(
             [self.step, self.time, self.dt, self.skin, self.dt_crit, self.sort_every,
-             self.n_builds]
+             self.n_builds, float(self.rebuild_pending)]
         )  # fmt: skip
         return d
+
+    @classmethod
+    def from_state(
+        cls,
+        state: dict[str, np.ndarray],
+        material: Material,
+        walls: list[Wall],
+        *,
+        bounds: tuple[float, float, float, float] | None = None,
+    ) -> Simulation:
+        """A simulation restored from :meth:`state_dict` (a checkpoint): continuing it
+        gives the same bits as continuing the one that was saved. ``material`` and
+        ``walls`` are the settings the saved run had at that moment (the wall positions,
+        velocities and servo states come from the state); gravity, dt and the servo
+        constants come from the saved parameter vector."""
+        sim = cls.__new__(cls)
+        sim.material = material
+        sim.walls = list(walls)
+        sim.bounds = bounds
+        prm = state["prm"]
+        sim.gravity = (float(prm[_contacts.P_GX]), float(prm[_contacts.P_GY]))
+        sim.servo_gain = float(prm[_contacts.P_SERVO_GAIN])
+        sim.servo_vmax = float(prm[_contacts.P_SERVO_VMAX])
+        sim.servo_integral = float(prm[_contacts.P_SERVO_INT])
+        sim.stats = RunStats()
+        sim.load_state(state)
+        return sim
 
     def load_state(self, d: dict[str, np.ndarray]) -> None:
         for k in self._STATE:
             setattr(self, k, np.array(d[k]))
         self._views()
-        step, t, dt, skin, dtc, se, nb = d["scalars"]
+        step, t, dt, skin, dtc, se, nb, *pending = d["scalars"]
         self.step, self.time, self.dt, self.skin, self.dt_crit = int(step), t, dt, skin, dtc
         self.sort_every, self.n_builds = int(se), int(nb)
+        self.rebuild_pending = bool(pending and pending[0])
         self._install_lists(
             self.pi, self.pj, self.ps, self.pm, self.pstart,
             self.qi, self.qw, self.qs, self.qm, self.qstart,
         )  # fmt: skip
+        for k in self._FORCES:
+            if k in d:
+                setattr(self, k, np.array(d[k]))
 
 
 def _scatter2(idx: np.ndarray, val: np.ndarray, n: int) -> np.ndarray:
