@@ -69,23 +69,36 @@ def test_confining_list_and_bad_input():
         run_biaxial({**SMALL, "axial_strain": 0.9})
 
 
-def test_biaxial_ctrl_c_checkpoint_and_resume_equal(tmp_path):
-    """Ctrl-C during shearing writes a checkpoint; resuming it ends with the same curve
-    and particle state, bit for bit, as the uninterrupted run."""
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The reference run of the Ctrl-C tests (small specimen, 1 % axial strain)."""
     p = {**SMALL, "axial_strain": 0.01, "record_every": 50}
-    ref, s_ref = run_biaxial(p, tmp_path / "ref")
+    return p, *run_biaxial(p, tmp_path_factory.mktemp("ref"))
+
+
+@pytest.mark.parametrize(
+    ("phase", "nth"), [("radius expansion", 7), ("consolidation", 2), ("shearing", 20)]
+)
+def test_biaxial_ctrl_c_checkpoint_and_resume_equal(tmp_path, uninterrupted, phase, nth):
+    """Ctrl-C in any phase (specimen generation, consolidation, shearing) writes a
+    checkpoint; resuming it ends with the same curve and particle state, bit for bit,
+    as the uninterrupted run."""
+    p, ref, s_ref = uninterrupted
     calls = {"n": 0}
 
     def interrupt(done, total, msg):
-        if "shearing" in msg:
+        if phase in msg:
             calls["n"] += 1
-            if calls["n"] == 20:
+            if calls["n"] == nth:
                 raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
         run_biaxial(p, tmp_path / "cut", progress=interrupt)
     ck = tmp_path / "cut" / "checkpoint.npz"
     assert ck.is_file()
+    _, meta = io.load_checkpoint(ck)
+    expected = {"radius expansion": "specimen", "consolidation": "consolidation"}
+    assert meta["meta"]["phase"] == expected.get(phase, "shear")
     res, s_res = run_biaxial(None, tmp_path / "cut", resume=ck)
     for k in ref.hist:
         assert ref.hist[k] == res.hist[k], k

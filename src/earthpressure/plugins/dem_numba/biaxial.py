@@ -16,14 +16,17 @@ Phases
      each wall's stress and moment (N·m/m about its midpoint), and a measurement circle
      at the centre (radius 0.2·min(W, H)): σ_xx, σ_yy, porosity, coordination number.
 
-Checkpoints (shearing phase only) hold the whole engine state plus this driver's state,
-so a resumed test ends bit for bit where an uninterrupted one ends.
+Checkpoints (every ``checkpoint_every`` steps of any phase, on Ctrl-C and before a
+SimulationError propagates) hold the whole engine state plus this driver's state and
+the phase it is in, so a test resumed in any phase ends bit for bit where an
+uninterrupted one ends.
 """
 
 from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -33,7 +36,7 @@ from earthpressure.errors import ConfigurationError, InvalidInputError, Simulati
 
 from . import io
 from .engine import Material, Simulation, contact_stiffness
-from .specimen import generate_specimen
+from .specimen import GenerationState, box_walls, generate_specimen, specimen_bounds
 
 __all__ = ["BIAXIAL_DEFAULTS", "run_biaxial"]
 
@@ -131,30 +134,45 @@ def _geometry(sim: Simulation) -> tuple[float, float]:
 
 def consolidate(
     sim: Simulation, sigma3: float, *, tolerance: float, threshold: float, max_steps: int,
-    progress: Any = None,
+    start_step: int, progress: Any = None,
+    on_chunk: Callable[[Simulation], None] | None = None,
 ) -> int:  # fmt: skip
-    """Servo all walls to σ3 until within tolerance and in equilibrium; returns steps."""
-    for b in range(4):
-        sim.set_wall(b, mode=1, target_stress=sigma3)
-    steps = 0
+    """Run the servo-controlled walls (:func:`servo_walls`) until every wall is within
+    tolerance of σ3 and the packing is in equilibrium; returns the steps it took.
+
+    The walls and the criterion are checked every 500 steps counted from ``start_step``
+    (the step at which the walls were switched to servo). A consolidation resumed from a
+    checkpoint passes the saved start step and makes the same checks at the same steps;
+    a check is a function of the state only, so repeating one after a resume changes
+    nothing. ``on_chunk(sim)`` is called after each check that does not end it.
+    """
     chunk = 500
     while True:
-        sim.advance(chunk)
-        steps += chunk
-        _, _, s = _stresses(sim)
-        dev = max(abs(v - sigma3) for v in s) / sigma3
-        ratio = sim.unbalanced_ratio()
-        if progress is not None:
-            progress(min(steps, max_steps), max_steps, f"consolidation (dev {dev:.1%})")
-        if dev < tolerance and ratio < threshold:
-            return steps
-        if steps >= max_steps:
-            raise SimulationError(
-                f"consolidation to {sigma3 / 1e3:g} kPa did not converge in {max_steps} steps "
-                f"(wall deviation {dev:.2%}, unbalanced ratio {ratio:.1e})",
-                step=sim.step,
-                cause="servo did not converge",
-            )
+        steps = sim.step - start_step
+        if steps > 0 and steps % chunk == 0:
+            _, _, s = _stresses(sim)
+            dev = max(abs(v - sigma3) for v in s) / sigma3
+            ratio = sim.unbalanced_ratio()
+            if dev < tolerance and ratio < threshold:
+                return steps
+            if steps >= max_steps:
+                raise SimulationError(
+                    f"consolidation to {sigma3 / 1e3:g} kPa did not converge in {max_steps} "
+                    f"steps (wall deviation {dev:.2%}, unbalanced ratio {ratio:.1e})",
+                    step=sim.step,
+                    cause="servo did not converge",
+                )
+            if on_chunk is not None:
+                on_chunk(sim)
+            if progress is not None:
+                progress(min(steps, max_steps), max_steps, f"consolidation (dev {dev:.1%})")
+        sim.advance(chunk - steps % chunk)
+
+
+def servo_walls(sim: Simulation, sigma3: float) -> None:
+    """Switch all four walls to servo control at the target stress σ3."""
+    for b in range(4):
+        sim.set_wall(b, mode=1, target_stress=sigma3)
 
 
 class BiaxialRun:
@@ -174,32 +192,94 @@ class BiaxialRun:
                 "mc_sigma_xx", "mc_sigma_yy", "mc_porosity", "mc_coordination",
             )
         }  # fmt: skip
-        self.meta: dict[str, Any] = {}
+        self.meta: dict[str, Any] = {"phase": "specimen"}
         self.vtk: list[tuple[float, str]] = []
         self.sim: Simulation | None = None
+        self.gen: GenerationState | None = None
+        self._t0 = time.perf_counter()
+        self._last_checkpoint = 0
 
     # -------------------------------------------------------------- phases 1-2
     def prepare(self) -> None:
+        """Phases 1 and 2 (or what is left of them after a resume), then the set-up of
+        the shearing; a checkpoint is written on Ctrl-C or a SimulationError."""
+        try:
+            if self.meta["phase"] == "specimen":
+                self._specimen()
+            if self.meta["phase"] == "consolidation":
+                self._consolidation()
+        except (KeyboardInterrupt, SimulationError):
+            self._clock()
+            if self.out is not None and self.sim is not None:
+                self.checkpoint()
+            raise
+        if self.meta["phase"] == "consolidated":
+            self._setup_shear()
+
+    def _clock(self) -> None:
+        """Add the time since the last call to the current phase's wall time."""
+        now = time.perf_counter()
+        key = {"specimen": "time_specimen", "consolidation": "time_consolidation"}.get(
+            self.meta["phase"], "time_shear"
+        )
+        self.meta[key] = self.meta.get(key, 0.0) + (now - self._t0)
+        self._t0 = now
+
+    def _maybe_checkpoint(self) -> None:
+        """Checkpoint at the first chunk boundary after every ``checkpoint_every`` steps."""
+        every = int(self.p["checkpoint_every"])
+        sim = self.sim
+        if self.out is None or not every or sim is None:
+            return
+        if sim.step // every > self._last_checkpoint // every:
+            self._clock()
+            self.checkpoint()
+
+    def _specimen(self) -> None:
         p = self.p
         mat, wkn, wks = contact_material(p)
-        t0 = time.perf_counter()
+
+        def chunk(sim: Simulation, st: GenerationState) -> None:
+            self.sim, self.gen = sim, st
+            self._maybe_checkpoint()
+
+        resume = (self.sim, self.gen) if self.sim is not None and self.gen is not None else None
         sim, rep = generate_specimen(
             int(p["particles"]), p["width"], p["height"], mat, wkn, wks, p["wall_mu"],
             porosity=p["porosity"], seed=int(p["seed"]), friction=p["generation_friction"],
             threshold=p["threshold"], safety=p["safety"],
-            progress=self._prog("specimen"),
+            progress=self._prog("specimen"), on_chunk=chunk, resume=resume,
         )  # fmt: skip
-        t1 = time.perf_counter()
+        self.sim, self.gen = sim, None
+        self._clock()
         # PI servo: gain 0.8 and integral 0.02 hold each side wall within ~0.4 % of σ3
         # (measured at 2,000 disks, 200 kPa; 0.5/0.002 gave 1.7 %)
         sim.servo_gain = p["servo_gain"]
         sim.servo_integral = p["servo_integral"]
         sim.update_params()
-        csteps = consolidate(
-            sim, p["confining"], tolerance=p["tolerance"], threshold=p["threshold"],
-            max_steps=400_000, progress=self._prog("consolidation"),
+        self.meta.update({"phase": "consolidation", "specimen": rep.to_dict(),
+                          "consolidation_start": None})  # fmt: skip
+
+    def _consolidation(self) -> None:
+        sim = self.sim
+        assert sim is not None
+        m = self.meta
+        if m["consolidation_start"] is None:
+            servo_walls(sim, self.p["confining"])
+            m["consolidation_start"] = sim.step
+        m["consolidation_steps"] = consolidate(
+            sim, self.p["confining"], tolerance=self.p["tolerance"],
+            threshold=self.p["threshold"], max_steps=400_000,
+            start_step=m["consolidation_start"], progress=self._prog("consolidation"),
+            on_chunk=lambda _sim: self._maybe_checkpoint(),
         )  # fmt: skip
-        t2 = time.perf_counter()
+        self._clock()
+        m["phase"] = "consolidated"
+
+    def _setup_shear(self) -> None:
+        p = self.p
+        sim = self.sim
+        assert sim is not None
         w0, h0 = _geometry(sim)
         sim.set_friction(mu=p["mu"], wall_mu=p["wall_mu"])
         sim.x_ref[:] = sim.x
@@ -213,8 +293,7 @@ class BiaxialRun:
         sim.set_wall(1, mode=0, velocity=(0.0, -vplat))
         for b in (2, 3):
             sim.set_wall(b, mode=1, target_stress=p["confining"])
-        self.sim = sim
-        self.meta = {
+        self.meta.update({
             "phase": "shear",
             "W0": w0,
             "H0": h0,
@@ -222,14 +301,10 @@ class BiaxialRun:
             "d_mean": d_mean,
             "shear_steps": nsteps,
             "shear_start_step": sim.step,
-            "specimen": rep.to_dict(),
             "porosity_consolidated": float(1.0 - np.sum(math.pi * sim.r**2) / (w0 * h0)),
             "coordination_consolidated": sim.coordination_number(),
-            "consolidation_steps": csteps,
-            "time_specimen": t1 - t0,
-            "time_consolidation": t2 - t1,
-            "time_shear": 0.0,
-        }
+        })  # fmt: skip
+        self._clock()
         self.record()
         if self.out is not None and self.p["vtk_every"]:
             self.snapshot()
@@ -275,9 +350,7 @@ class BiaxialRun:
         m = self.meta
         end = m["shear_start_step"] + m["shear_steps"]
         every = int(self.p["record_every"])
-        ck_every = int(self.p["checkpoint_every"])
         vtk_every = int(self.p["vtk_every"])
-        t0 = time.perf_counter()
         try:
             while sim.step < end:
                 n = min(every, end - sim.step)
@@ -289,16 +362,13 @@ class BiaxialRun:
                     self.progress(done, m["shear_steps"], f"{cp:g} kPa: shearing")
                 if self.out is not None and vtk_every and done % vtk_every < every:
                     self.snapshot()
-                if self.out is not None and ck_every and done % ck_every < every:
-                    m["time_shear"] += time.perf_counter() - t0
-                    t0 = time.perf_counter()
-                    self.checkpoint()
+                self._maybe_checkpoint()
         except (KeyboardInterrupt, SimulationError):
-            m["time_shear"] += time.perf_counter() - t0
+            self._clock()
             if self.out is not None:
                 self.checkpoint()
             raise
-        m["time_shear"] += time.perf_counter() - t0
+        self._clock()
 
     # ------------------------------------------------------------ persistence
     def checkpoint(self) -> Path:
@@ -310,39 +380,34 @@ class BiaxialRun:
             "vtk": self.vtk,
             "material": self.sim.material.to_dict(),
             "walls": [w.name for w in self.sim.walls],
+            "generation_stage": self.gen.stage if self.gen is not None else None,
         }
-        return io.save_checkpoint(self.out / "checkpoint.npz", self.sim.state_dict(), meta)
+        arrays = self.sim.state_dict()
+        if self.gen is not None:
+            arrays["generation_r_final"] = self.gen.r_final
+        self._last_checkpoint = self.sim.step
+        return io.save_checkpoint(self.out / "checkpoint.npz", arrays, meta)
 
     @classmethod
     def resume(cls, path: Path, out_dir: Path | None, progress: Any = None) -> BiaxialRun:
+        """The driver of a checkpointed test, ready to continue in the phase it was in."""
         arrays, meta = io.load_checkpoint(path)
         self = cls(meta["params"], out_dir if out_dir is not None else Path(path).parent,
                    progress)  # fmt: skip
-        mat, wkn, wks = contact_material(self.p)
-        mat = Material(**meta["material"])
-        from .specimen import box_walls
-
-        walls = box_walls(self.p["width"], self.p["height"], wkn, wks, self.p["wall_mu"])
-        n = arrays["P"].shape[0]
-        sim = Simulation.__new__(Simulation)
-        sim.material = mat
-        sim.walls = walls
-        sim.gravity = (0.0, 0.0)
-        sim.bounds = None
-        sim.servo_gain = float(arrays["prm"][12])
-        sim.servo_vmax = float(arrays["prm"][13])
-        sim.servo_integral = float(arrays["prm"][15])
-        from .engine import RunStats
-
-        sim.stats = RunStats()
-        sim.load_state(arrays)
-        sim.inv_m = 1.0 / sim.mass
-        sim.inv_I = 1.0 / sim.inertia
-        assert sim.x.shape[0] == n
-        self.sim = sim
+        _, wkn, wks = contact_material(self.p)
+        W, H = self.p["width"], self.p["height"]
+        state = {k: v for k, v in arrays.items() if k != "generation_r_final"}
+        self.sim = Simulation.from_state(
+            state, Material(**meta["material"]), box_walls(W, H, wkn, wks, self.p["wall_mu"]),
+            bounds=specimen_bounds(W, H),
+        )  # fmt: skip
         self.meta = meta["meta"]
+        if meta.get("generation_stage") is not None:
+            self.gen = GenerationState(int(meta["generation_stage"]),
+                                       np.array(arrays["generation_r_final"]))  # fmt: skip
         self.hist = {k: list(v) for k, v in meta["hist"].items()}
         self.vtk = [tuple(e) for e in meta["vtk"]]
+        self._last_checkpoint = self.sim.step
         return self
 
     def snapshot(self) -> None:
@@ -412,6 +477,8 @@ class BiaxialRun:
             out["peak_friction_angle"] = out["peak_friction_angle_raw"]
             out["peak_axial_strain"] = out["peak_axial_strain_raw"]
             out["residual_friction_angle"] = out["residual_friction_angle_raw"]
+        soft = softening_measures(out)
+        out.update({k: soft[k] for k in SOFTENING_KEYS})
         return out
 
     def write(self, summary: dict[str, Any]) -> dict[str, Path]:
@@ -465,6 +532,69 @@ def _calibrate(ea: np.ndarray, s1: np.ndarray, s3: np.ndarray) -> dict[str, Any]
     }
 
 
+def _passive_ratio(phi_deg: float) -> float:
+    """σ1/σ3 at failure for a friction angle φ: (1 + sin φ)/(1 − sin φ) (eq. 3 inverted)."""
+    sn = math.sin(math.radians(phi_deg))
+    return (1.0 + sn) / (1.0 - sn)
+
+
+def softening_measures(summary: dict[str, Any]) -> dict[str, Any]:
+    """How much one biaxial test softens, in the three usual measures.
+
+    From the fitted φp, φr (eq. 1) and the servo-held σ3 (eq. 3 inverted,
+    σ1 − σ3 = σ3·((1 + sin φ)/(1 − sin φ) − 1)):
+
+    * ``friction_drop`` φp − φr [°] (the strength parameters the earth-pressure model uses),
+    * ``deviator_drop`` q_p − q_r [Pa], the fall of σ1 − σ3 seen on a stress-strain curve
+      such as the paper's Figure 5,
+    * ``brittleness`` I_B = (q_p − q_r)/q_p (Bishop's brittleness index).
+    """
+    cp = float(summary["confining"])
+    fp = float(summary["peak_friction_angle"])
+    fr = float(summary["residual_friction_angle"])
+    qp = cp * (_passive_ratio(fp) - 1.0)
+    qr = cp * (_passive_ratio(fr) - 1.0)
+    return {
+        "confining": cp,
+        "peak_friction_angle": fp,
+        "residual_friction_angle": fr,
+        "friction_drop": fp - fr,
+        "peak_deviator": qp,
+        "residual_deviator": qr,
+        "deviator_drop": qp - qr,
+        "brittleness": (qp - qr) / qp if qp > 0 else math.nan,
+    }
+
+
+#: the softening measures added to every biaxial summary
+SOFTENING_KEYS = ("friction_drop", "peak_deviator", "residual_deviator", "deviator_drop",
+                  "brittleness")  # fmt: skip
+
+#: softening measures compared across confinements (see :func:`softening_trend`)
+TREND_MEASURES = ("deviator_drop", "friction_drop", "brittleness", "peak_friction_angle")
+
+
+def softening_trend(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Softening measures per confinement and how each changes as σ3 grows.
+
+    ``trend[m]`` is "increases" or "decreases" when measure m changes monotonically
+    with σ3 (tests sorted by σ3) and "mixed" otherwise. The paper's statement under
+    Figure 5 ("strain-softening becomes more obvious with the increase of confining
+    pressure") is a statement about the stress-strain curves, i.e. about
+    ``deviator_drop``; under Figure 6 it notes that φp decreases slightly with σ3.
+    """
+    rows = sorted((softening_measures(s) for s in summaries), key=lambda r: r["confining"])
+    trend = {}
+    for m in TREND_MEASURES:
+        d = np.diff([r[m] for r in rows])
+        trend[m] = (
+            "increases" if len(d) and np.all(d > 0)
+            else "decreases" if len(d) and np.all(d < 0)
+            else "mixed"
+        )  # fmt: skip
+    return {"tests": rows, "trend": trend}
+
+
 def run_biaxial(
     params: dict[str, Any] | None = None,
     out_dir: Path | None = None,
@@ -474,6 +604,7 @@ def run_biaxial(
     """Run (or resume) one biaxial test; returns the driver and its summary."""
     if resume is not None:
         run = BiaxialRun.resume(resume, out_dir, progress)
+        run.prepare()  # what is left of phases 1-2 (nothing if it was shearing)
     else:
         p = {**BIAXIAL_DEFAULTS, **(params or {})}
         unknown = set(p) - set(BIAXIAL_DEFAULTS)

@@ -30,8 +30,9 @@ def _group() -> None:
 
 SUMMARY_KEYS = (
     "confining", "peak_friction_angle", "residual_friction_angle", "peak_axial_strain",
-    "kappa", "sigma3_worst_deviation", "max_inertial_number", "porosity_consolidated",
-    "particles", "steps", "wall_time", "particle_steps_per_second",
+    "kappa", "friction_drop", "deviator_drop", "brittleness", "sigma3_worst_deviation",
+    "max_inertial_number", "porosity_consolidated", "particles", "steps", "wall_time",
+    "particle_steps_per_second",
 )  # fmt: skip
 
 
@@ -107,7 +108,7 @@ def biaxial(
     threads: Annotated[int, typer.Option(help="numba threads (0 = numba's default)")] = 0,
     vtk_every: Annotated[int, typer.Option(help="VTK snapshot every N shear steps (0 = off)")] = 0,
     checkpoint_every: Annotated[
-        int, typer.Option(help="checkpoint every N shear steps (0 = only on Ctrl-C/error)")
+        int, typer.Option(help="checkpoint every N steps, any phase (0 = only on Ctrl-C/error)")
     ] = 0,
     resume: Annotated[Path | None, typer.Option(help="resume from a checkpoint.npz")] = None,
     as_json: Annotated[
@@ -170,17 +171,11 @@ def biaxial(
     _print_table(summaries)
 
 
-def _softening(summaries: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Drop φp − φr per confinement (the paper: larger at higher σ3)."""
-    return [
-        {
-            "confining": s["confining"],
-            "peak_friction_angle": s["peak_friction_angle"],
-            "residual_friction_angle": s["residual_friction_angle"],
-            "drop": s["peak_friction_angle"] - s["residual_friction_angle"],
-        }
-        for s in summaries
-    ]
+def _softening(summaries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Softening measures per confinement and their trend with σ3 (see softening_trend)."""
+    from .biaxial import softening_trend
+
+    return softening_trend(summaries)
 
 
 def _print_table(summaries: list[dict[str, Any]]) -> None:
@@ -197,7 +192,11 @@ def _print_table(summaries: list[dict[str, Any]]) -> None:
             v = s.get(k)
             row.append("—" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v)))
         t.add_row(k, *row)
-    Console().print(t)
+    con = Console()
+    con.print(t)
+    if len(summaries) > 1:
+        tr = _softening(summaries)["trend"]
+        con.print("with increasing σ3: " + "; ".join(f"{k} {v}" for k, v in tr.items()))
     for s in summaries:
         if "files" in s:
             print(f"wrote {Path(s['files']['summary']).parent}", file=sys.stderr)

@@ -52,7 +52,7 @@ from earthpressure.errors import InvalidInputError, SimulationError
 from . import io
 from .backend import Table1Material
 from .biaxial import contact_material
-from .engine import Material, RunStats, Simulation, Wall
+from .engine import Material, Simulation, Wall
 from .specimen import generate_specimen
 
 __all__ = [
@@ -580,18 +580,13 @@ class RetainingWallRun:
         self = cls(meta["params"], out_dir if out_dir is not None else Path(path).parent,
                    progress)  # fmt: skip
         _, wkn, wks = contact_material(self.p)
-        sim = Simulation.__new__(Simulation)
-        sim.material = Material(**meta["material"])
-        sim.walls = container_walls(self.p, wkn, wks)
-        sim.gravity = tuple(meta["gravity"])
         B, Hm = self.p["width"], self.p["model_height"]
-        sim.bounds = (-0.5 * B, 1.5 * B, -0.5 * B, Hm + 0.5 * B)
-        prm = arrays["prm"]
-        sim.servo_gain, sim.servo_vmax, sim.servo_integral = (
-            float(prm[12]), float(prm[13]), float(prm[15]))  # fmt: skip
-        sim.stats = RunStats()
-        sim.load_state({k: v for k, v in arrays.items() if k != "snap_pos"})
-        self.sim = sim
+        self.sim = Simulation.from_state(
+            {k: v for k, v in arrays.items() if k != "snap_pos"},
+            Material(**meta["material"]),
+            container_walls(self.p, wkn, wks),
+            bounds=(-0.5 * B, 1.5 * B, -0.5 * B, Hm + 0.5 * B),
+        )
         self.meta = meta["meta"]
         self.hist = {k: list(v) for k, v in meta["hist"].items()}
         self.snap_pos = [np.array(a) for a in arrays["snap_pos"]]

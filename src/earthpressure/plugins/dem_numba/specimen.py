@@ -12,6 +12,7 @@ porosity of the disks (overlaps not subtracted), as in PFC.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,9 +21,16 @@ import numpy as np
 from earthpressure.errors import InvalidInputError, SimulationError
 
 from . import _cells
-from .engine import Material, Simulation, Wall
+from .engine import Material, Simulation, Wall, interrupts_deferred
 
-__all__ = ["SpecimenReport", "box_walls", "generate_specimen", "radii_for_porosity"]
+__all__ = [
+    "GenerationState",
+    "SpecimenReport",
+    "box_walls",
+    "generate_specimen",
+    "radii_for_porosity",
+    "specimen_bounds",
+]
 
 #: radius ratio r_max / r_min of the peer packings (0.021 / 0.012)
 RADIUS_RATIO = 0.021 / 0.012
@@ -85,6 +93,21 @@ def box_walls(
     ]  # fmt: skip
 
 
+@dataclass
+class GenerationState:
+    """Where a specimen generation is: what a checkpoint must hold to continue it.
+
+    ``stage``: radius-expansion stages whose radii were set (stage s runs the steps
+    (s − 1)·steps_per_stage … s·steps_per_stage); ``r_final``: the final radii by original
+    disk number (``Simulation.ids``). The equilibrium cycling after the last stage checks
+    the unbalanced ratio every 500 steps, counted from the end of the expansion, so a
+    generation resumed at any step makes the same decisions at the same steps.
+    """
+
+    stage: int
+    r_final: np.ndarray
+
+
 def generate_specimen(
     n: int,
     width: float,
@@ -103,12 +126,77 @@ def generate_specimen(
     max_steps: int = 200_000,
     safety: float = 0.25,
     progress: Any = None,
+    on_chunk: Callable[[Simulation, GenerationState], None] | None = None,
+    resume: tuple[Simulation, GenerationState] | None = None,
 ) -> tuple[Simulation, SpecimenReport]:
-    """Build a specimen in a rigid W×H box; returns the simulation (walls fixed)."""
+    """Build a specimen in a rigid W×H box; returns the simulation (walls fixed).
+
+    ``on_chunk(sim, state)`` is called after every stage and every equilibrium chunk
+    (the caller may checkpoint there); ``resume=(sim, state)`` continues a generation
+    from such a point (or from any step: the schedule is a function of ``sim.step``).
+    """
+    if resume is None:
+        sim, st = _place_specimen(n, width, height, material, wall_kn, wall_ks, wall_mu,
+                                  porosity, seed, friction, safety)  # fmt: skip
+    else:
+        sim, st = resume
+    start = 0.5
+    total = stages * steps_per_stage
+    while True:
+        end = st.stage * steps_per_stage
+        if sim.step < end:  # finish the stage whose radii are set
+            sim.advance(end - sim.step)
+            if on_chunk is not None:
+                on_chunk(sim, st)
+            if progress is not None:
+                progress(sim.step, total, "radius expansion")
+        if st.stage == stages:
+            break
+        f = start + (1.0 - start) * (st.stage + 1) / stages
+        with interrupts_deferred():  # the radii and the stage counter change together
+            sim.set_radii(f * st.r_final[sim.ids])  # the engine may renumber the disks
+            st.stage += 1
+    chunk = 500
+    ratio = sim.unbalanced_ratio()
+    while True:
+        done = sim.step - total
+        if done % chunk:  # resumed inside a chunk: finish it first
+            sim.advance(chunk - done % chunk)
+            ratio = sim.unbalanced_ratio()
+        if ratio <= threshold:
+            break
+        if sim.step >= max_steps:
+            raise SimulationError(
+                f"specimen did not reach equilibrium (unbalanced ratio {ratio:.2e} > "
+                f"{threshold:.0e}) within {max_steps} steps",
+                step=sim.step,
+                cause="no equilibrium",
+            )
+        sim.advance(chunk)
+        ratio = sim.unbalanced_ratio()
+        if on_chunk is not None:
+            on_chunk(sim, st)
+    rep = SpecimenReport(
+        particles=sim.x.shape[0],
+        porosity=float(1.0 - np.sum(math.pi * sim.r**2) / (width * height)),
+        coordination_number=sim.coordination_number(),
+        unbalanced_ratio=ratio,
+        steps=sim.step,
+        r_mean=float(sim.r.mean()),
+        r_min=float(sim.r.min()),
+        r_max=float(sim.r.max()),
+    )
+    return sim, rep
+
+
+def _place_specimen(
+    n: int, width: float, height: float, material: Material, wall_kn: float, wall_ks: float,
+    wall_mu: float, porosity: float, seed: int, friction: float, safety: float,
+) -> tuple[Simulation, GenerationState]:  # fmt: skip
+    """Disks at half their final radius, placed without overlap; walls of the box."""
     rng = np.random.default_rng(seed)
     r_final = radii_for_porosity(n, width, height, porosity, rng)
-    start = 0.5
-    r0 = start * r_final
+    r0 = 0.5 * r_final
     x, placed = _cells.random_sequential(r0, width, height, int(rng.integers(2**31 - 1)), 10_000)
     if placed < n:
         raise SimulationError(
@@ -122,39 +210,14 @@ def generate_specimen(
     mat = Material(**{**material.to_dict(), "mu": friction})
     walls = box_walls(width, height, wall_kn, wall_ks, wall_mu)
     mass = mat.density * math.pi * r_final**2
-    pad = 0.5 * max(width, height)
     sim = Simulation(
         x, r0, mat, walls, mass=mass, safety=safety, skin=0.25 * float(r_final.mean()),
-        bounds=(-pad, width + pad, -pad, height + pad),
+        bounds=specimen_bounds(width, height),
     )  # fmt: skip
-    total = stages * steps_per_stage
-    for s in range(1, stages + 1):
-        f = start + (1.0 - start) * s / stages
-        sim.set_radii(f * r_final[sim.ids])  # the engine may have renumbered the disks
-        sim.advance(steps_per_stage)
-        if progress is not None:
-            progress(s * steps_per_stage, total, "radius expansion")
-    steps = total
-    ratio = sim.unbalanced_ratio()
-    while ratio > threshold:
-        if steps >= max_steps:
-            raise SimulationError(
-                f"specimen did not reach equilibrium (unbalanced ratio {ratio:.2e} > "
-                f"{threshold:.0e}) within {max_steps} steps",
-                step=sim.step,
-                cause="no equilibrium",
-            )
-        sim.advance(500)
-        steps += 500
-        ratio = sim.unbalanced_ratio()
-    rep = SpecimenReport(
-        particles=n,
-        porosity=float(1.0 - np.sum(math.pi * sim.r**2) / (width * height)),
-        coordination_number=sim.coordination_number(),
-        unbalanced_ratio=ratio,
-        steps=steps,
-        r_mean=float(sim.r.mean()),
-        r_min=float(sim.r.min()),
-        r_max=float(sim.r.max()),
-    )
-    return sim, rep
+    return sim, GenerationState(stage=0, r_final=r_final)
+
+
+def specimen_bounds(width: float, height: float) -> tuple[float, float, float, float]:
+    """The escape check of a specimen box: half the larger side around it."""
+    pad = 0.5 * max(width, height)
+    return (-pad, width + pad, -pad, height + pad)
