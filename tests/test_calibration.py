@@ -496,3 +496,16 @@ def test_cli_write_scene_refuses_to_invalidate_a_scene(cli, curve_csv, tmp_path)
     assert isinstance(res.exception, ConfigurationError)
     assert "residual_friction_angle" in str(res.exception)
     assert scene.read_text(encoding="utf-8") == low
+
+
+def test_curve_stopped_while_still_softening_is_refused():
+    """κ = 100 to εa = 0.10: at the last point eq. 1 has fallen by 1 − exp(−100·0.08²)
+    = 47 % of its drop, so a fitted φr is an extrapolation beyond the data and is refused;
+    φr from the tail (fit_angles=False) is still available. To εa = 0.2 it has fallen by
+    1 − exp(−3.24) = 96 % and the fit is accepted."""
+    e, s1, s3 = synthetic(kappa=100.0, noise=0.3, seed=3, emax=0.10)
+    with pytest.raises(ConfigurationError, match="ends before its residual"):
+        calibrate(e, s1, s3)
+    r = calibrate(e, s1, s3, fit_angles=False)
+    assert r.residual_friction_angle > PHI_R + 2.0  # the tail has not reached φr = 30°
+    assert calibrate(*synthetic(kappa=100.0, noise=0.3, seed=3, emax=0.2)).kappa > 0

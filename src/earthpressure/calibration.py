@@ -39,6 +39,7 @@ from earthpressure.errors import ConfigurationError, InvalidInputError
 __all__ = [
     "MIN_POINTS",
     "MIN_POST_PEAK_POINTS",
+    "RESIDUAL_REACHED_MIN",
     "CalibrationResult",
     "calibrate",
     "mobilised_friction_angle",
@@ -57,6 +58,10 @@ MIN_POST_PEAK_POINTS = 8
 # way κ is not determined by the data.
 _KAPPA_SPAN_MIN = 1e-2
 _KAPPA_STEP_MAX = 1.0
+#: With φr fitted, the fitted law must have fallen by at least this fraction of its drop
+#: φp − φr at the last point, 1 − exp(−κ·Δε_end²); below it φr is an extrapolation beyond
+#: the data (a test stopped while still softening).
+RESIDUAL_REACHED_MIN = 0.9
 
 
 # --------------------------------------------------------------------------- the equations
@@ -494,6 +499,14 @@ def calibrate(
         )
     kappa_std = kappa * math.sqrt(max(cov[ik, ik], 0.0))
     e_peak_fit = e_peak + float(x[ie])
+    reached = -math.expm1(-kappa * max(float(e_post[-1]) - e_peak_fit, 0.0) ** 2)
+    if fit_angles and reached < RESIDUAL_REACHED_MIN:
+        raise ConfigurationError(
+            f"the curve ends before its residual: the fitted law has covered {reached:.0%} of "
+            f"its drop to φr = {float(x[0] - x[1]):.2f}° at the last point (less than "
+            f"{RESIDUAL_REACHED_MIN:.0%}), so φr would be an extrapolation; extend the test "
+            "to larger strains, or take φr from the tail (fit_angles=False)"
+        )
     # εap: the fit's standard error, at least the resolution of the sampling (spacing/√12).
     local_step = float(np.mean(steps[max(ip - 1, 0) : min(ip + 1, n - 1)]))
     e_peak_std = math.hypot(math.sqrt(max(cov[ie, ie], 0.0)), local_step / math.sqrt(12.0))
