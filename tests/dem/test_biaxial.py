@@ -13,7 +13,7 @@ from typer.testing import CliRunner
 from earthpressure.errors import InvalidInputError
 from earthpressure.plugins.dem_numba import io
 from earthpressure.plugins.dem_numba.backend import BiaxialSpec, NumbaDEMBackend
-from earthpressure.plugins.dem_numba.biaxial import run_biaxial
+from earthpressure.plugins.dem_numba.biaxial import run_biaxial, softening_trend
 from earthpressure.plugins.dem_numba.cli import app, parse_confining
 
 SMALL = {"particles": 300, "width": 0.4, "height": 0.64, "axial_strain": 0.04}
@@ -121,7 +121,8 @@ def test_backend_protocol():
 @pytest.mark.parametrize("rolling", [0.0, 0.3])
 def test_biaxial_trend_three_confinements(tmp_path, rolling):
     """2,000 disks at 100/150/200 kPa to 12 %: dense specimens peak then soften (φp > φr),
-    the peak is dilatant, and rolling resistance raises the peak friction angle."""
+    the peak is dilatant, rolling resistance raises the peak friction angle, and the
+    paper's Figure 5 trend holds: the deviator-stress drop q_p − q_r grows with σ3."""
     n = 2000
     w = 2.5 * math.sqrt(n / 9726)
     h = 4.0 * math.sqrt(n / 9726)
@@ -135,3 +136,30 @@ def test_biaxial_trend_three_confinements(tmp_path, rolling):
         assert s["max_inertial_number"] < 1e-3
         lo = 25 if rolling else 20
         assert lo < s["peak_friction_angle_raw"] < 50
+    trend = softening_trend(out)
+    assert trend["trend"]["deviator_drop"] == "increases"
+    assert [r["confining"] for r in trend["tests"]] == [100e3, 150e3, 200e3]
+
+
+def test_softening_measures_closed_form():
+    """φ = 30° gives σ1/σ3 = (1 + sin φ)/(1 − sin φ) = 3, so q = σ1 − σ3 = 2σ3; sin φ = 0.2
+    gives 1.5 and q = 0.5σ3. At σ3 = 100 kPa: q_p − q_r = 150 kPa, I_B = 0.75. The same
+    two angles at 100/150/200 kPa: the deviator drop grows in proportion to σ3 (the
+    Figure 5 reading of "more softening") while the friction-angle drop stays constant."""
+    phi_r = math.degrees(math.asin(0.2))
+    runs = [{"confining": cp, "peak_friction_angle": 30.0, "residual_friction_angle": phi_r}
+            for cp in (200e3, 100e3, 150e3)]  # fmt: skip
+    tr = softening_trend(runs)
+    first = tr["tests"][0]
+    assert first["confining"] == 100e3
+    assert first["peak_deviator"] == pytest.approx(200e3, rel=1e-12)
+    assert first["residual_deviator"] == pytest.approx(50e3, rel=1e-12)
+    assert first["deviator_drop"] == pytest.approx(150e3, rel=1e-12)
+    assert first["brittleness"] == pytest.approx(0.75, rel=1e-12)
+    assert [r["deviator_drop"] for r in tr["tests"]] == pytest.approx([150e3, 225e3, 300e3])
+    assert tr["trend"]["deviator_drop"] == "increases"
+    assert tr["trend"]["friction_drop"] == "constant"
+    assert tr["trend"]["brittleness"] == "constant"
+    steeper = [{**r, "peak_friction_angle": 30.0 + r["confining"] / 100e3} for r in runs]
+    assert softening_trend(steeper)["trend"]["friction_drop"] == "increases"
+    assert softening_trend(runs[:1])["trend"]["deviator_drop"] == "n/a"  # one test

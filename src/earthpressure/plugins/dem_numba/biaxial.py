@@ -578,7 +578,8 @@ def softening_trend(summaries: list[dict[str, Any]]) -> dict[str, Any]:
     """Softening measures per confinement and how each changes as σ3 grows.
 
     ``trend[m]`` is "increases" or "decreases" when measure m changes monotonically
-    with σ3 (tests sorted by σ3) and "mixed" otherwise. The paper's statement under
+    with σ3 (tests sorted by σ3), "constant" when it does not change (to 1e-9),
+    "mixed" otherwise, and "n/a" for a single test. The paper's statement under
     Figure 5 ("strain-softening becomes more obvious with the increase of confining
     pressure") is a statement about the stress-strain curves, i.e. about
     ``deviator_drop``; under Figure 6 it notes that φp decreases slightly with σ3.
@@ -586,10 +587,14 @@ def softening_trend(summaries: list[dict[str, Any]]) -> dict[str, Any]:
     rows = sorted((softening_measures(s) for s in summaries), key=lambda r: r["confining"])
     trend = {}
     for m in TREND_MEASURES:
-        d = np.diff([r[m] for r in rows])
+        v = np.array([r[m] for r in rows])
+        d = np.diff(v)
+        d[np.abs(d) <= 1e-9 * np.max(np.abs(v), initial=0.0)] = 0.0  # rounding: no change
         trend[m] = (
-            "increases" if len(d) and np.all(d > 0)
-            else "decreases" if len(d) and np.all(d < 0)
+            "n/a" if len(d) == 0
+            else "constant" if np.all(d == 0)
+            else "increases" if np.all(d > 0)
+            else "decreases" if np.all(d < 0)
             else "mixed"
         )  # fmt: skip
     return {"tests": rows, "trend": trend}

@@ -37,6 +37,8 @@ RADIUS_RATIO = 0.021 / 0.012
 #: below this 2D porosity a polydisperse disk packing cannot be reached without large
 #: overlaps (random close packing of disks is near n = 0.16; hexagonal is 0.093)
 MIN_POROSITY = 0.10
+#: disks are placed at this fraction of their final radius, then expanded
+START_FRACTION = 0.5
 
 
 @dataclass
@@ -140,7 +142,7 @@ def generate_specimen(
                                   porosity, seed, friction, safety)  # fmt: skip
     else:
         sim, st = resume
-    start = 0.5
+    start = START_FRACTION
     total = stages * steps_per_stage
     while True:
         end = st.stage * steps_per_stage
@@ -196,7 +198,7 @@ def _place_specimen(
     """Disks at half their final radius, placed without overlap; walls of the box."""
     rng = np.random.default_rng(seed)
     r_final = radii_for_porosity(n, width, height, porosity, rng)
-    r0 = 0.5 * r_final
+    r0 = START_FRACTION * r_final
     x, placed = _cells.random_sequential(r0, width, height, int(rng.integers(2**31 - 1)), 10_000)
     if placed < n:
         raise SimulationError(
