@@ -3,8 +3,8 @@
 ``run_chunk`` advances up to ``nsteps`` steps and returns early (with flag 1) as soon as
 the neighbour lists become invalid, so that Python rebuilds them and calls it again.
 
-Threads: with one thread the pair and gather kernels run as plain serial loops (a
-parallel region, even of one thread, costs about 20 % of a step here); with T threads
+Threads: with one thread the pair and gather kernels run as plain serial loops (numba
+parallel regions, even of one thread, cost 10–20 % of a step here); with T threads
 the pair list and the disks are cut into T contiguous blocks, one per thread. Every
 entry is computed by the same code whatever the split, so results are the same bits
 for any thread count.
