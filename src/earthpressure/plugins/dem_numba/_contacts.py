@@ -22,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._cells import segment_distance
-from ._jit import njit, pnjit, prange
+from ._jit import njit, pnjit, prange, u64
 
 # indices into the parameter vector
 P_DT, P_KN, P_KS, P_MU, P_ZN, P_ZS, P_GN, P_MUR, P_GX, P_GY, P_ALPHA, P_SKIN = range(12)
@@ -34,6 +34,8 @@ N_PRM = 16
 def pair_forces(lo, hi, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
     """Forces of the disk pairs lo ≤ k < hi.
 
+    Flat arrays (see ``u64`` in _jit): P is the particle record (N, 8) flattened, pcoef
+    the pairs' (c_n, c_s) flattened, po the pairs' outputs (npair, 4) flattened.
     Writes po[k] = (force on i [x, y], torque on i, torque on j) (force on j: −force on
     i), pfn[k] = normal force (0 if not touching); updates the springs ps[k], pm[k].
     pcoef[k] = (c_n, c_s) dashpot coefficients of the pair (see :func:`pair_coefficients`).
@@ -45,20 +47,25 @@ def pair_forces(lo, hi, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
     mur = prm[P_MUR]
     notension = prm[P_NOTENSION] > 0.0
     ksdt = ks * dt
-    for k in range(lo, hi):
-        i = pi[k]
-        j = pj[k]
-        dx = P[j, 0] - P[i, 0]
-        dy = P[j, 1] - P[i, 1]
-        rs = P[i, 5] + P[j, 5]
+    one, two, three, four, five = u64(1), u64(2), u64(3), u64(4), u64(5)
+    for k in range(u64(lo), u64(hi)):
+        i = u64(pi[k]) * u64(8)  # offsets of the two disks' records
+        j = u64(pj[k]) * u64(8)
+        k2 = k * two
+        k4 = k * four
+        dx = P[j] - P[i]
+        dy = P[j + one] - P[i + one]
+        ri = P[i + five]
+        rj = P[j + five]
+        rs = ri + rj
         d2 = dx * dx + dy * dy
         if d2 >= rs * rs:  # not touching: no force, springs released
             ps[k] = 0.0
             pm[k] = 0.0
-            po[k, 0] = 0.0
-            po[k, 1] = 0.0
-            po[k, 2] = 0.0
-            po[k, 3] = 0.0
+            po[k4] = 0.0
+            po[k4 + one] = 0.0
+            po[k4 + two] = 0.0
+            po[k4 + three] = 0.0
             pfn[k] = 0.0
             continue
         dist = np.sqrt(d2)
@@ -67,14 +74,14 @@ def pair_forces(lo, hi, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
         ny = dy * inv
         un = rs - dist
         # contact-point velocities: v + ω × arm, arm_i = r_i n, arm_j = −r_j n
-        wri = P[i, 4] * P[i, 5]
-        wrj = P[j, 4] * P[j, 5]
-        rvx = P[j, 2] - P[i, 2] + (wrj + wri) * ny
-        rvy = P[j, 3] - P[i, 3] - (wrj + wri) * nx
+        wri = P[i + four] * ri
+        wrj = P[j + four] * rj
+        rvx = P[j + two] - P[i + two] + (wrj + wri) * ny
+        rvy = P[j + three] - P[i + three] - (wrj + wri) * nx
         vn = rvx * nx + rvy * ny  # < 0 approaching
         vt = rvy * nx - rvx * ny  # along t = (−n_y, n_x)
         fel = kn * un
-        fn = fel - pcoef[k, 0] * vn
+        fn = fel - pcoef[k2] * vn
         if notension:
             fn = max(fn, 0.0)
         st = ps[k] + ksdt * vt  # trial shear force on i along t
@@ -87,19 +94,19 @@ def pair_forces(lo, hi, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
             fs = s
         else:
             s = st
-            fs = s + pcoef[k, 1] * vt
+            fs = s + pcoef[k2 + one] * vt
         ps[k] = s
         mr = 0.0
         if mur > 0.0:
-            rb = P[i, 5] * P[j, 5] / rs
-            mt = pm[k] + ks * rb * rb * (P[j, 4] - P[i, 4]) * dt
+            rb = ri * rj / rs
+            mt = pm[k] + ks * rb * rb * (P[j + four] - P[i + four]) * dt
             mmax = mur * rb * fel
             mr = min(max(mt, -mmax), mmax)
             pm[k] = mr
-        po[k, 0] = -fn * nx - fs * ny
-        po[k, 1] = -fn * ny + fs * nx
-        po[k, 2] = P[i, 5] * fs + mr
-        po[k, 3] = P[j, 5] * fs - mr
+        po[k4] = -fn * nx - fs * ny
+        po[k4 + one] = -fn * ny + fs * nx
+        po[k4 + two] = ri * fs + mr
+        po[k4 + three] = rj * fs - mr
         pfn[k] = fn
 
 

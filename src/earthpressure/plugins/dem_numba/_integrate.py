@@ -30,7 +30,7 @@ from ._contacts import (
     pair_forces,
     wall_forces,
 )
-from ._jit import njit, pnjit, prange
+from ._jit import njit, pnjit, prange, u64
 
 
 @njit
@@ -41,46 +41,59 @@ def _sign(a):
 @njit
 def gather_integrate(lo, hi, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf,
                      qt, d2):  # fmt: skip
-    """Disks lo ≤ i < hi: sum the pair and wall entries in a fixed order, damp, update."""
+    """Disks lo ≤ i < hi: sum the pair and wall entries in a fixed order, damp, update.
+
+    Flat arrays (see ``u64`` in _jit): P (N, 8), f and xb (N, 2), po (npair, 4) and
+    qf (nq, 2), each flattened.
+    """
     dt = prm[P_DT]
     alpha = prm[P_ALPHA]
     gx = prm[P_GX]
     gy = prm[P_GY]
-    for i in range(lo, hi):
+    one, two, three, four = u64(1), u64(2), u64(3), u64(4)
+    for i in range(u64(lo), u64(hi)):
+        b = i * u64(8)  # offset of the disk's record
         fx = mass[i] * gx
         fy = mass[i] * gy
         t = 0.0
-        for k in range(pstart[i], pstart[i + 1]):  # pairs (i, j): i is the first disk
-            fx += po[k, 0]
-            fy += po[k, 1]
-            t += po[k, 2]
-        for e in range(jstart[i], jstart[i + 1]):  # pairs (j, i): i is the second disk
-            k = jidx[e]
-            fx -= po[k, 0]
-            fy -= po[k, 1]
-            t += po[k, 3]
-        for q in range(qstart[i], qstart[i + 1]):
-            fx += qf[q, 0]
-            fy += qf[q, 1]
+        for k in range(u64(pstart[i]), u64(pstart[i + one])):  # pairs (i, j): i is first
+            k4 = k * four
+            fx += po[k4]
+            fy += po[k4 + one]
+            t += po[k4 + two]
+        for e in range(u64(jstart[i]), u64(jstart[i + one])):  # pairs (j, i): i is second
+            k4 = u64(jidx[e]) * four
+            fx -= po[k4]
+            fy -= po[k4 + one]
+            t += po[k4 + three]
+        for q in range(u64(qstart[i]), u64(qstart[i + one])):
+            fx += qf[q * two]
+            fy += qf[q * two + one]
             t += qt[q]
-        f[i, 0] = fx
-        f[i, 1] = fy
+        i2 = i * two
+        f[i2] = fx
+        f[i2 + one] = fy
         tq[i] = t
+        vx0 = P[b + two]
+        vy0 = P[b + three]
+        om0 = P[b + four]
         if alpha > 0.0:
-            fx -= alpha * abs(fx) * _sign(P[i, 2])
-            fy -= alpha * abs(fy) * _sign(P[i, 3])
-            t -= alpha * abs(t) * _sign(P[i, 4])
-        vx = P[i, 2] + dt * fx * P[i, 6]
-        vy = P[i, 3] + dt * fy * P[i, 6]
-        om = P[i, 4] + dt * t * P[i, 7]
-        P[i, 2] = vx
-        P[i, 3] = vy
-        P[i, 4] = om
-        P[i, 0] += dt * vx
-        P[i, 1] += dt * vy
+            fx -= alpha * abs(fx) * _sign(vx0)
+            fy -= alpha * abs(fy) * _sign(vy0)
+            t -= alpha * abs(t) * _sign(om0)
+        vx = vx0 + dt * fx * P[b + u64(6)]
+        vy = vy0 + dt * fy * P[b + u64(6)]
+        om = om0 + dt * t * P[b + u64(7)]
+        P[b + two] = vx
+        P[b + three] = vy
+        P[b + four] = om
+        x = P[b] + dt * vx
+        y = P[b + one] + dt * vy
+        P[b] = x
+        P[b + one] = y
         rot[i] += dt * om
-        ex = P[i, 0] - xb[i, 0]
-        ey = P[i, 1] - xb[i, 1]
+        ex = x - xb[i2]
+        ey = y - xb[i2 + one]
         d2[i] = ex * ex + ey * ey
 
 
@@ -184,23 +197,30 @@ def run_chunk(
     runs serially in this thread, several run one per thread.
     """
     serial = kb.shape[0] == 2 and ib.shape[0] == 2
+    # flat views for the pair and gather kernels (see u64 in _jit)
+    Pf = P.reshape(P.size)
+    ff = f.reshape(f.size)
+    xbf = xb.reshape(xb.size)
+    pcf = pcoef.reshape(pcoef.size)
+    pof = po.reshape(po.size)
+    qff = qf.reshape(qf.size)
     half = 0.5 * prm[P_SKIN]
     half2 = half * half
     skin = prm[P_SKIN]
     for s in range(nsteps):
         if serial:
-            pair_forces(0, pi.shape[0], prm, P, pi, pj, pcoef, ps, pm, po, pfn)
+            pair_forces(0, pi.shape[0], prm, Pf, pi, pj, pcf, ps, pm, pof, pfn)
         else:
-            pair_blocks(kb, prm, P, pi, pj, pcoef, ps, pm, po, pfn)
+            pair_blocks(kb, prm, Pf, pi, pj, pcf, ps, pm, pof, pfn)
         wall_forces(prm, P, mass, qi, qw, wp0, wp1, wv, wkn, wks, wmu, qs, qm, qf, qt, qc, qfn)
         wall_reduce(qw, qf, qc, qfn, wp0, wp1, wF, wM, wnc)
         servo_and_move(prm, wp0, wp1, wv, wkn, wmode, wtarget, wnorm, wlref, wF, wnc, wdisp, wint)
         if serial:
-            gather_integrate(0, P.shape[0], prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
-                             po, qstart, qf, qt, d2)  # fmt: skip
+            gather_integrate(0, P.shape[0], prm, Pf, rot, ff, tq, mass, xbf, pstart, jstart,
+                             jidx, pof, qstart, qff, qt, d2)  # fmt: skip
         else:
-            gather_blocks(ib, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf,
-                          qt, d2)  # fmt: skip
+            gather_blocks(ib, prm, Pf, rot, ff, tq, mass, xbf, pstart, jstart, jidx, pof, qstart,
+                          qff, qt, d2)  # fmt: skip
         dmax2 = 0.0
         for i in range(d2.shape[0]):
             if d2[i] > dmax2:

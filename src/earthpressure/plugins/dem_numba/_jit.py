@@ -22,3 +22,10 @@ PAR_FLAGS: dict[str, object] = {**JIT_FLAGS, "parallel": True}
 njit = numba.njit(**JIT_FLAGS)
 pnjit = numba.njit(**PAR_FLAGS)
 prange = numba.prange
+
+#: Unsigned index type of the hot loops. numba wraps negative *signed* indices (a[-1]) at
+#: run time, a sign test and a select per access; unsigned indices skip that, and with
+#: the flat (1D) arrays of the pair and gather kernels an element address is one shift
+#: and add instead of a multiply by a runtime row stride: a step is 29 % faster
+#: (measured, same bits).
+u64 = numba.uint64

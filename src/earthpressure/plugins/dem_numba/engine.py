@@ -568,8 +568,8 @@ class Simulation:
         prm = self.prm.copy()
         prm[_contacts.P_ALPHA] = 0.0
         _contacts.pair_forces(
-            0, self.pi.shape[0], prm, self.P, self.pi, self.pj, self.pcoef, self.ps, self.pm,
-            self.po, self.pfn,
+            0, self.pi.shape[0], prm, self.P.reshape(-1), self.pi, self.pj,
+            self.pcoef.reshape(-1), self.ps, self.pm, self.po.reshape(-1), self.pfn,
         )  # fmt: skip
         _contacts.wall_forces(
             prm, self.P, self.mass, self.qi, self.qw, self.wp0,
