@@ -40,8 +40,9 @@ def _sign(a):
 
 @njit
 def gather_integrate(lo, hi, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf,
-                     qt, d2):  # fmt: skip
-    """Disks lo ≤ i < hi: sum the pair and wall entries in a fixed order, damp, update.
+                     qt):  # fmt: skip
+    """Disks lo ≤ i < hi: sum the pair and wall entries in a fixed order, damp, update;
+    returns the largest squared displacement since the last list build (xb).
 
     Flat arrays (see ``u64`` in _jit): P (N, 8), f and xb (N, 2), po (npair, 4) and
     qf (nq, 2), each flattened.
@@ -51,6 +52,7 @@ def gather_integrate(lo, hi, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
     gx = prm[P_GX]
     gy = prm[P_GY]
     one, two, three, four = u64(1), u64(2), u64(3), u64(4)
+    dmax2 = 0.0
     for i in range(u64(lo), u64(hi)):
         b = i * u64(8)  # offset of the disk's record
         fx = mass[i] * gx
@@ -94,7 +96,8 @@ def gather_integrate(lo, hi, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
         rot[i] += dt * om
         ex = x - xb[i2]
         ey = y - xb[i2 + one]
-        d2[i] = ex * ex + ey * ey
+        dmax2 = max(dmax2, ex * ex + ey * ey)
+    return dmax2
 
 
 @pnjit
@@ -105,11 +108,13 @@ def pair_blocks(kb, prm, P, pi, pj, pcoef, ps, pm, po, pfn):
 
 
 @pnjit
-def gather_blocks(ib, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf, qt, d2):
-    """gather_integrate on the disk blocks ib[b] ≤ i < ib[b + 1], one block per thread."""
+def gather_blocks(ib, prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx, po, qstart, qf, qt,
+                  dmax2):  # fmt: skip
+    """gather_integrate on the disk blocks ib[b] ≤ i < ib[b + 1], one block per thread;
+    dmax2[b] is block b's largest squared displacement."""
     for b in prange(ib.shape[0] - 1):
-        gather_integrate(ib[b], ib[b + 1], prm, P, rot, f, tq, mass, xb, pstart, jstart, jidx,
-                         po, qstart, qf, qt, d2)  # fmt: skip
+        dmax2[b] = gather_integrate(ib[b], ib[b + 1], prm, P, rot, f, tq, mass, xb, pstart,
+                                    jstart, jidx, po, qstart, qf, qt)  # fmt: skip
 
 
 def blocks(n: int, threads: int) -> np.ndarray:
@@ -186,7 +191,7 @@ def servo_and_move(prm, wp0, wp1, wv, wkn, wmode, wtarget, wnorm, wlref, wF, wnc
 
 @njit
 def run_chunk(
-    nsteps, kb, ib, prm, P, rot, f, tq, mass, xb, d2,
+    nsteps, kb, ib, prm, P, rot, f, tq, mass, xb,
     pi, pj, pcoef, ps, pm, po, pfn, pstart, jstart, jidx,
     qi, qw, qs, qm, qf, qt, qc, qfn, qstart,
     wp0, wp1, wv, wkn, wks, wmu, wmode, wtarget, wnorm, wlref, wF, wM, wnc, wdisp, wint,
@@ -204,6 +209,7 @@ def run_chunk(
     pcf = pcoef.reshape(pcoef.size)
     pof = po.reshape(po.size)
     qff = qf.reshape(qf.size)
+    dblock = np.zeros(ib.shape[0] - 1)
     half = 0.5 * prm[P_SKIN]
     half2 = half * half
     skin = prm[P_SKIN]
@@ -216,15 +222,12 @@ def run_chunk(
         wall_reduce(qw, qf, qc, qfn, wp0, wp1, wF, wM, wnc)
         servo_and_move(prm, wp0, wp1, wv, wkn, wmode, wtarget, wnorm, wlref, wF, wnc, wdisp, wint)
         if serial:
-            gather_integrate(0, P.shape[0], prm, Pf, rot, ff, tq, mass, xbf, pstart, jstart,
-                             jidx, pof, qstart, qff, qt, d2)  # fmt: skip
+            dmax2 = gather_integrate(0, P.shape[0], prm, Pf, rot, ff, tq, mass, xbf, pstart,
+                                     jstart, jidx, pof, qstart, qff, qt)  # fmt: skip
         else:
             gather_blocks(ib, prm, Pf, rot, ff, tq, mass, xbf, pstart, jstart, jidx, pof, qstart,
-                          qff, qt, d2)  # fmt: skip
-        dmax2 = 0.0
-        for i in range(d2.shape[0]):
-            if d2[i] > dmax2:
-                dmax2 = d2[i]
+                          qff, qt, dblock)  # fmt: skip
+            dmax2 = dblock.max()
         wmax = 0.0
         for b in range(wdisp.shape[0]):
             wm = np.sqrt(wdisp[b, 0] ** 2 + wdisp[b, 1] ** 2)

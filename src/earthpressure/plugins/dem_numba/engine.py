@@ -170,7 +170,6 @@ class Simulation:
         self.tq = np.zeros(n)
         self.x_ref = self.x.copy()
         self.xb = self.x.copy()
-        self.d2 = np.zeros(n)
         self.step = 0
         self.time = 0.0
         self.gravity = tuple(float(g) for g in gravity)
@@ -337,7 +336,7 @@ class Simulation:
         n = self.x.shape[0]
         return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(n + 1, np.int64)
 
-    _PER_DISK = ("P", "mass", "inertia", "rot", "f", "tq", "x_ref", "xb", "d2", "ids")
+    _PER_DISK = ("P", "mass", "inertia", "rot", "f", "tq", "x_ref", "xb", "ids")
 
     def reorder(self) -> None:
         """Renumber the disks in spatial order and rebuild the lists (histories kept)."""
@@ -386,7 +385,7 @@ class Simulation:
         kb = _integrate.blocks(self.pi.shape[0], threads)
         ib = _integrate.blocks(self.x.shape[0], threads)
         return _integrate.run_chunk(
-            n, kb, ib, self.prm, self.P, self.rot, self.f, self.tq, self.mass, self.xb, self.d2,
+            n, kb, ib, self.prm, self.P, self.rot, self.f, self.tq, self.mass, self.xb,
             self.pi, self.pj, self.pcoef, self.ps, self.pm, self.po, self.pfn,
             self.pstart, self.jstart, self.jidx,
             self.qi, self.qw, self.qs, self.qm, self.qf, self.qt, self.qc, self.qfn,
@@ -664,7 +663,7 @@ class Simulation:
 
     # ------------------------------------------------------------- checkpoint
     _STATE = (
-        "P", "mass", "inertia", "rot", "f", "tq", "x_ref", "xb", "d2", "ids",
+        "P", "mass", "inertia", "rot", "f", "tq", "x_ref", "xb", "ids",
         "pi", "pj", "ps", "pm", "pstart", "qi", "qw", "qs", "qm", "qstart",
         "wp0", "wp1", "wv", "wkn", "wks", "wmu", "wmode", "wtarget", "wnorm", "wlref",
         "wF", "wM", "wnc", "wdisp", "wint", "prm",
