@@ -380,10 +380,28 @@ class Simulation:
         self.qfn = np.zeros(nq)
 
     # ---------------------------------------------------------------- running
+    def _blocks(self, threads: int) -> tuple[np.ndarray, np.ndarray]:
+        """Block bounds of the pairs and the disks, one block per thread.
+
+        Disk block b holds the disks ib[b] ≤ i < ib[b + 1] and pair block b their pairs as
+        first disk (kb = pstart[ib]), so that a thread's gather reads mostly the pair
+        slots it wrote. The cut balances the work measured per disk: a touching pair
+        costs about three times a pair inside the skin only (11.8 against 3.5 ns), and
+        each pair is gathered twice.
+        """
+        n = self.x.shape[0]
+        if threads <= 1 or n < 2 * threads:
+            return _integrate.blocks(self.pi.shape[0], 1), _integrate.blocks(n, 1)
+        cost = np.where(self.pfn != 0.0, 3.0, 1.0)
+        first = np.bincount(self.pi, cost, minlength=n)
+        touched = np.bincount(self.pi, minlength=n) + np.bincount(self.pj, minlength=n)
+        work = np.cumsum(first + 0.5 * touched + 1.0)
+        cuts = np.searchsorted(work, work[-1] * np.arange(1, threads) / threads)
+        ib = np.concatenate([[0], cuts, [n]]).astype(np.int64)
+        return self.pstart[ib].astype(np.int64), ib
+
     def _chunk(self, n: int) -> tuple[int, int]:
-        threads = numba.get_num_threads()
-        kb = _integrate.blocks(self.pi.shape[0], threads)
-        ib = _integrate.blocks(self.x.shape[0], threads)
+        kb, ib = self._blocks(numba.get_num_threads())
         return _integrate.run_chunk(
             n, kb, ib, self.prm, self.P, self.rot, self.f, self.tq, self.mass, self.xb,
             self.pi, self.pj, self.pcoef, self.ps, self.pm, self.po, self.pfn,
