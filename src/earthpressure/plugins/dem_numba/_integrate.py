@@ -5,7 +5,8 @@ the neighbour lists become invalid, so that Python rebuilds them and calls it ag
 
 Threads: with one thread the pair and gather kernels run as plain serial loops (numba
 parallel regions, even of one thread, cost 10–20 % of a step here); with T threads
-the pair list and the disks are cut into T contiguous blocks, one per thread. Every
+the disks and their pairs are cut into T contiguous blocks of equal work, one per
+thread (``Simulation._blocks``). Every
 entry is computed by the same code whatever the split, so results are the same bits
 for any thread count.
 
