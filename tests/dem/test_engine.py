@@ -174,6 +174,7 @@ def test_from_state_continues_bit_identically(tmp_path):
     arrays, _ = io.load_checkpoint(io.save_checkpoint(tmp_path / "ck.npz", a.state_dict(), {}))
     b = Simulation.from_state(arrays, Material(**a.material.to_dict()), a.walls)
     assert b.unbalanced_ratio() == a.unbalanced_ratio()  # last contact forces restored
+    assert a.bounds is not None and b.bounds == a.bounds  # the escape check too
     b.advance(800)
     for u, v in zip(_fingerprint(ref), _fingerprint(b), strict=True):
         assert np.array_equal(u, v)

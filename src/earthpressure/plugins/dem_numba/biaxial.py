@@ -35,8 +35,8 @@ import numpy as np
 from earthpressure.errors import ConfigurationError, InvalidInputError, SimulationError
 
 from . import io
-from .engine import Material, Simulation, contact_stiffness
-from .specimen import GenerationState, box_walls, generate_specimen, specimen_bounds
+from .engine import Material, Simulation, Wall, contact_stiffness
+from .specimen import GenerationState, box_walls, generate_specimen
 
 __all__ = ["BIAXIAL_DEFAULTS", "run_biaxial"]
 
@@ -167,6 +167,12 @@ def consolidate(
             if progress is not None:
                 progress(min(steps, max_steps), max_steps, f"consolidation (dev {dev:.1%})")
         sim.advance(chunk - steps % chunk)
+
+
+def _walls(p: dict[str, Any]) -> list[Wall]:
+    """The specimen box of the parameters p (their positions come from a checkpoint)."""
+    _, wkn, wks = contact_material(p)
+    return box_walls(p["width"], p["height"], wkn, wks, p["wall_mu"])
 
 
 def servo_walls(sim: Simulation, sigma3: float) -> None:
@@ -378,33 +384,24 @@ class BiaxialRun:
             "meta": self.meta,
             "hist": self.hist,
             "vtk": self.vtk,
-            "material": self.sim.material.to_dict(),
             "walls": [w.name for w in self.sim.walls],
             "generation_stage": self.gen.stage if self.gen is not None else None,
         }
-        arrays = self.sim.state_dict()
-        if self.gen is not None:
-            arrays["generation_r_final"] = self.gen.r_final
+        extra = {"generation_r_final": self.gen.r_final} if self.gen is not None else None
         self._last_checkpoint = self.sim.step
-        return io.save_checkpoint(self.out / "checkpoint.npz", arrays, meta)
+        return io.save_simulation(self.out / "checkpoint.npz", self.sim, meta, extra)
 
     @classmethod
     def resume(cls, path: Path, out_dir: Path | None, progress: Any = None) -> BiaxialRun:
         """The driver of a checkpointed test, ready to continue in the phase it was in."""
-        arrays, meta = io.load_checkpoint(path)
+        sim, extra, meta = io.load_simulation(path, _walls)
         self = cls(meta["params"], out_dir if out_dir is not None else Path(path).parent,
                    progress)  # fmt: skip
-        _, wkn, wks = contact_material(self.p)
-        W, H = self.p["width"], self.p["height"]
-        state = {k: v for k, v in arrays.items() if k != "generation_r_final"}
-        self.sim = Simulation.from_state(
-            state, Material(**meta["material"]), box_walls(W, H, wkn, wks, self.p["wall_mu"]),
-            bounds=specimen_bounds(W, H),
-        )  # fmt: skip
+        self.sim = sim
         self.meta = meta["meta"]
         if meta.get("generation_stage") is not None:
             self.gen = GenerationState(int(meta["generation_stage"]),
-                                       np.array(arrays["generation_r_final"]))  # fmt: skip
+                                       np.array(extra["generation_r_final"]))  # fmt: skip
         self.hist = {k: list(v) for k, v in meta["hist"].items()}
         self.vtk = [tuple(e) for e in meta["vtk"]]
         self._last_checkpoint = self.sim.step

@@ -697,7 +697,20 @@ class Simulation:
             [self.step, self.time, self.dt, self.skin, self.dt_crit, self.sort_every,
              self.n_builds, float(self.rebuild_pending)]
         )  # fmt: skip
+        if self.bounds is not None:
+            d["bounds"] = np.array(self.bounds, dtype=np.float64)
         return d
+
+    @classmethod
+    def split_state(
+        cls, arrays: dict[str, np.ndarray]
+    ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """(the engine's arrays of a checkpoint, the arrays a driver saved beside them)."""
+        own = {*cls._STATE, *cls._FORCES, "scalars", "bounds"}
+        return (
+            {k: v for k, v in arrays.items() if k in own},
+            {k: v for k, v in arrays.items() if k not in own},
+        )
 
     @classmethod
     def from_state(
@@ -711,11 +724,13 @@ class Simulation:
         """A simulation restored from :meth:`state_dict` (a checkpoint): continuing it
         gives the same bits as continuing the one that was saved. ``material`` and
         ``walls`` are the settings the saved run had at that moment (the wall positions,
-        velocities and servo states come from the state); gravity, dt and the servo
-        constants come from the saved parameter vector."""
+        velocities and servo states come from the state); gravity, dt, the servo
+        constants and the escape bounds come from the state (``bounds`` overrides)."""
         sim = cls.__new__(cls)
         sim.material = material
         sim.walls = list(walls)
+        if bounds is None and "bounds" in state:
+            bounds = tuple(float(v) for v in state["bounds"])  # type: ignore[assignment]
         sim.bounds = bounds
         prm = state["prm"]
         sim.gravity = (float(prm[_contacts.P_GX]), float(prm[_contacts.P_GY]))

@@ -11,7 +11,7 @@ import io as _io
 import json
 import math
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -158,6 +158,28 @@ def save_checkpoint(path: Path, arrays: Mapping[str, np.ndarray], meta: Mapping[
     payload["meta_json"] = np.frombuffer(to_json(meta).encode(), dtype=np.uint8)
     np.savez(buf, **payload)
     return atomic_write_bytes(path, buf.getvalue())
+
+
+def save_simulation(
+    path: Path, sim: Any, meta: Mapping[str, Any], extra: Mapping[str, np.ndarray] | None = None
+) -> Path:
+    """Checkpoint of a driver: the engine's state, the driver's ``extra`` arrays and its
+    JSON ``meta`` (the engine's current material is added as ``meta["material"]``)."""
+    arrays = {**sim.state_dict(), **(extra or {})}
+    return save_checkpoint(path, arrays, {**meta, "material": sim.material.to_dict()})
+
+
+def load_simulation(
+    path: Path, walls: Callable[[dict[str, Any]], list[Any]]
+) -> tuple[Any, dict[str, np.ndarray], dict[str, Any]]:
+    """Inverse of :func:`save_simulation`: (simulation, the driver's extra arrays, meta).
+    ``walls(meta["params"])`` builds the driver's walls (their state comes from the file)."""
+    from .engine import Material, Simulation
+
+    arrays, meta = load_checkpoint(path)
+    state, extra = Simulation.split_state(arrays)
+    sim = Simulation.from_state(state, Material(**meta["material"]), walls(meta["params"]))
+    return sim, extra, meta
 
 
 def load_checkpoint(path: Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

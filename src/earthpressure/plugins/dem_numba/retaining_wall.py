@@ -559,9 +559,8 @@ class RetainingWallRun:
     # ------------------------------------------------------------ persistence
     def checkpoint(self) -> Path:
         assert self.out is not None and self.sim is not None
-        arrays = dict(self.sim.state_dict())
-        arrays["snap_pos"] = (np.array(self.snap_pos) if self.snap_pos
-                              else np.zeros((0, self.sim.x.shape[0], 2)))  # fmt: skip
+        snap = (np.array(self.snap_pos) if self.snap_pos
+                else np.zeros((0, self.sim.x.shape[0], 2)))  # fmt: skip
         meta = {
             "params": self.p,
             "meta": self.meta,
@@ -569,27 +568,20 @@ class RetainingWallRun:
             "snap_disp": self.snap_disp,
             "profiles": self.profiles,
             "vtk": self.vtk,
-            "material": self.sim.material.to_dict(),
-            "gravity": list(self.sim.gravity),
         }
-        return io.save_checkpoint(self.out / "checkpoint.npz", arrays, meta)
+        return io.save_simulation(self.out / "checkpoint.npz", self.sim, meta, {"snap_pos": snap})
 
     @classmethod
     def resume(cls, path: Path, out_dir: Path | None, progress: Any = None) -> RetainingWallRun:
-        arrays, meta = io.load_checkpoint(path)
+        sim, extra, meta = io.load_simulation(
+            path, lambda p: container_walls(p, *contact_material(p)[1:])
+        )
         self = cls(meta["params"], out_dir if out_dir is not None else Path(path).parent,
                    progress)  # fmt: skip
-        _, wkn, wks = contact_material(self.p)
-        B, Hm = self.p["width"], self.p["model_height"]
-        self.sim = Simulation.from_state(
-            {k: v for k, v in arrays.items() if k != "snap_pos"},
-            Material(**meta["material"]),
-            container_walls(self.p, wkn, wks),
-            bounds=(-0.5 * B, 1.5 * B, -0.5 * B, Hm + 0.5 * B),
-        )
+        self.sim = sim
         self.meta = meta["meta"]
         self.hist = {k: list(v) for k, v in meta["hist"].items()}
-        self.snap_pos = [np.array(a) for a in arrays["snap_pos"]]
+        self.snap_pos = [np.array(a) for a in extra["snap_pos"]]
         self.snap_disp = list(meta["snap_disp"])
         self.profiles = list(meta["profiles"])
         self.vtk = [tuple(e) for e in meta["vtk"]]
