@@ -83,7 +83,8 @@ def wedge_thrust(
     rx = -np.sin(rho) * math.cos(p) + sg * np.cos(rho) * math.sin(p)
     ry = np.cos(rho) * math.cos(p) + sg * np.sin(rho) * math.sin(p)
     cross = ex * ry - ey * rx
-    return -weight * rx / cross, cross
+    with np.errstate(divide="ignore", invalid="ignore"):  # cross = 0: excluded by the caller
+        return -weight * rx / cross, cross
 
 
 def naive_coulomb_wedge(
