@@ -149,6 +149,31 @@ def test_bad_input_is_refused():
         assert len(res.output.strip().splitlines()) == 1, res.output
 
 
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (
+            ["biaxial", "--particles", "5"],
+            ("biaxial specification: particles = 5", "50 <= particles <= 10000000"),
+        ),
+        (["biaxial", "--confining", "-3"], ("confining = -3.0", "[kPa]", "0 < confining <= 1e+06")),
+        (
+            ["wall", "--preset", "small", "--width", "0"],
+            ("retaining-wall specification: width = 0.0", "[m]", "0 < width <= 10000"),
+        ),
+    ],
+)
+def test_out_of_range_spec_names_field_value_unit_and_range(args, expected):
+    """A DEM specification's bad value: one line naming the experiment's specification,
+    the field, the value, its unit and both bounds of the valid range; exit 2, nothing run."""
+    res = _cli([*args, "--quiet"])
+    assert res.exit_code == 2, res.output
+    (line,) = res.output.strip().splitlines()
+    assert line.startswith("error: invalid "), line
+    for part in expected:
+        assert part in line, line
+
+
 @pytest.fixture(scope="module")
 def uninterrupted(tmp_path_factory):
     """The reference run of the Ctrl-C tests (small specimen, 1 % axial strain)."""

@@ -44,18 +44,68 @@ def brief(value: Any, limit: int = MAX_QUOTED) -> str:
     return f"{text[: limit - 1]}… ({size})"
 
 
+def _parameter_model(title: str) -> Any:
+    """The parameter model (a DEM experiment's specification, a law's or a mechanism's
+    parameters) named ``title``, or None."""
+    from earthpressure.core.interfaces import ParameterModel
+
+    todo = list(ParameterModel.__subclasses__())
+    while todo:
+        cls = todo.pop()
+        if cls.__name__ == title:
+            return cls
+        todo.extend(cls.__subclasses__())
+    return None
+
+
+def _bounds(info: Any, name: str) -> str:
+    """``lo <= name <= hi`` from a pydantic field's metadata ("" without bounds)."""
+    lo = hi = ""
+    for m in getattr(info, "metadata", ()):
+        for attr, side, op in (("ge", 0, "<="), ("gt", 0, "<"), ("le", 1, "<="), ("lt", 1, "<")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                s = f"{v:g}" if isinstance(v, float) else str(v)
+                if side == 0:
+                    lo = f"{s} {op} "
+                else:
+                    hi = f" {op} {s}"
+    return f"{lo}{name}{hi}" if lo or hi else ""
+
+
+def _what_is_invalid(title: str) -> str:
+    """ "scene", "retaining-wall specification" (a DEM experiment's, by its kind), or the
+    model's name."""
+    if title == "Scene":
+        return "scene"
+    model = _parameter_model(title)
+    kind = model.model_fields.get("kind") if model is not None else None
+    if kind is not None and isinstance(kind.default, str):
+        return f"{kind.default} specification"
+    return title
+
+
 def _validation_lines(exc: Any) -> list[str]:
     """One phrase per pydantic error: field, value, what is wrong and the valid range."""
     from earthpressure.core.models import scene_field
 
+    model = None if exc.title == "Scene" else _parameter_model(exc.title)
     lines = []
     for err in exc.errors():
         loc = ".".join(str(x) for x in err.get("loc", ()))
         msg = err.get("msg", "")
         inp = err.get("input")
         where = loc or "scene"
-        info = scene_field(loc) if loc else None
-        rng = f" (valid: {info.description})" if info is not None and info.description else ""
+        rng = ""
+        if model is not None:  # a DEM specification or a plugin's parameters
+            info = model.model_fields.get(loc)
+            if info is not None:
+                valid = ", ".join(x for x in (info.description, _bounds(info, loc)) if x)
+                rng = f" (valid: {valid})" if valid else ""
+        else:
+            info = scene_field(loc) if loc else None
+            if info is not None and info.description:
+                rng = f" (valid: {info.description})"
         if isinstance(inp, dict | list):
             lines.append(f"{where}: {msg}{rng}")
         else:
@@ -194,7 +244,8 @@ class _Group(TyperGroup):
         try:
             return super().invoke(ctx)
         except ValidationError as exc:
-            _fail(ctx, "error: invalid scene: " + "; ".join(_validation_lines(exc)), 2)
+            what = _what_is_invalid(exc.title)
+            _fail(ctx, f"error: invalid {what}: " + "; ".join(_validation_lines(exc)), 2)
         except (ConfigurationError, PluginNotFoundError, BackendUnavailableError) as exc:
             _fail(ctx, f"error: {exc}", 2)
         except EarthPressureError as exc:
