@@ -695,3 +695,35 @@ def test_sweep_products_in_their_grid_shape():
     assert g["thrust"][1, 1] == ep.solve(s.with_values({"wall.height": 8.0}), "narrow-wedge").thrust
     with pytest.raises(InvalidInputError, match="grid"):
         ep.sweep(s, vary={"backfill.width": widths}, product=False, grid=True)
+
+
+# ---- the library's arguments by type (a design code's call with the wrong types)
+@pytest.mark.parametrize(
+    ("call", "field"),
+    [
+        (lambda s: ep.solve({"mode": "passive"}), "scene"),
+        (lambda s: ep.solve(None), "scene"),
+        (lambda s: ep.solve(s, 3), "mechanism"),
+        (lambda s: ep.sweep(s, {"backfill.width": [1.0]}), "mechanism"),  # vary passed as name
+        (lambda s: ep.compare(s, 3), "mechanisms"),
+        (lambda s: ep.compare(s, ["coulomb", 3]), "mechanisms"),
+        (lambda s: ep.curve(s, [0.1], mechanism=5), "mechanism"),
+        (lambda s: ep.choose_mechanism({"mode": "passive"}), "scene"),
+        (lambda s: ep.sweep(s, vary={"soil.friction_angle": ["a"]}), "soil.friction_angle"),
+        (lambda s: ep.sweep(s, vary={"soil.friction_angle": [True, 30.0]}), "soil.friction_angle"),
+        (lambda s: ep.sweep(s, vary={"wall.height": np.array([True])}), "wall.height"),
+        (lambda s: ep.sweep(s, vary={"mode": ["active"]}), "vary"),
+    ],
+)
+def test_wrong_argument_types_are_the_callers_error(call, field):
+    """A dict for the scene, a number for a mechanism's name, a string or a boolean in a
+    varied column: an InvalidInputError naming the argument, before any plugin runs (they
+    were a TypeError 'unhashable type', 'int' object is not iterable, every mechanism
+    reported as failed with a PluginFaultWarning, a bare ValueError, or True taken as 1°)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no plugin may be blamed
+        with pytest.raises(InvalidInputError) as exc:
+            call(ep.default_scene())
+    assert exc.value.field == field, str(exc.value)

@@ -48,6 +48,21 @@ def _host(host: PluginHost | None) -> PluginHost:
     return default_host() if host is None else host
 
 
+def _check_call(scene: Any, mechanism: Any = AUTO, name: str = "mechanism") -> None:
+    """The library's arguments by type, before any plugin sees them: a caller's mistake
+    (a dict for the scene, a list for the name) is the caller's error, not a plugin's
+    failure."""
+    if not isinstance(scene, Scene):
+        raise InvalidInputError(
+            "scene",
+            type(scene).__name__,
+            "an earthpressure.Scene (earthpressure.load_scene(path) or "
+            "Scene.model_validate(mapping))",
+        )
+    if not isinstance(mechanism, str):
+        raise InvalidInputError(name, type(mechanism).__name__, "a mechanism name or 'auto'")
+
+
 def _ranked(
     host: PluginHost, capability: str | None = None
 ) -> list[tuple[str, type[FailureMechanism]]]:
@@ -149,6 +164,7 @@ def choose_mechanism(scene: Scene, host: PluginHost | None = None) -> tuple[str,
     taken and the reason says so. A mechanism whose ``applies`` crashes (a plugin's bug)
     is skipped with a :class:`~earthpressure.errors.PluginFaultWarning`.
     """
+    _check_call(scene)
     mech, why, _ = _choose(scene, _host(host))
     return mech.name, why
 
@@ -167,7 +183,10 @@ def solve(scene: Scene, mechanism: str = AUTO, *, host: PluginHost | None = None
         The mechanism does not treat the scene (the message gives the reason).
     MechanismFailedError
         The mechanism crashed or returned something that is not a finite ``Result``.
+    InvalidInputError
+        ``scene`` is not a :class:`Scene` or ``mechanism`` not a name.
     """
+    _check_call(scene, mechanism)
     h = _host(host)
     if mechanism == AUTO:
         t0 = time.perf_counter()
@@ -210,9 +229,17 @@ def compare(
     also carries the note ``approximate here: REASON``. A mechanism that crashes, in
     ``applies`` or ``solve``, or returns a non-finite result is listed under ``failed``
     and the others are still compared."""
+    _check_call(scene)
     h = _host(host)
     if isinstance(mechanisms, str):
         mechanisms = [mechanisms]
+    if mechanisms is not None:
+        if not isinstance(mechanisms, list | tuple):
+            raise InvalidInputError(
+                "mechanisms", type(mechanisms).__name__, "a mechanism name or a list of names"
+            )
+        for m in mechanisms:
+            _check_call(scene, m, "mechanisms")
     names = mechanisms or sorted(h.mechanisms.names(), key=lambda n: (h.mechanisms.get(n).cost, n))
     out = Comparison()
     for name in names:
@@ -257,9 +284,9 @@ BLOCK_ROWS = 1 << 16
 _NUMERIC = ("float", "int")
 
 
-def _validate_column(path: str, arr: NDArray[np.float64]) -> None:
-    """The scene schema's bounds of ``path`` on every element of a varied column."""
-    info = scene_field(path)
+def _numeric_key(path: str) -> Any:
+    """The scene field of a varied key, or an error: it must be a numeric scene key."""
+    info = scene_field(path) if isinstance(path, str) else None
     if info is None or not any(t in str(info.annotation) for t in _NUMERIC):
         raise InvalidInputError(
             "vary",
@@ -268,6 +295,35 @@ def _validate_column(path: str, arr: NDArray[np.float64]) -> None:
             f"cannot vary {path!r}: not a numeric scene key (a table, the mode or an unknown "
             "key); vary numbers such as backfill.width",
         )
+    return info
+
+
+def _as_numbers(path: str, values: Any) -> NDArray[np.float64]:
+    """A varied column as a 1-D float array (a scalar is one value); strings, booleans
+    and other non-numbers are refused by name (True is not the angle 1°)."""
+    if isinstance(values, np.ndarray):
+        boolean = values.dtype.kind == "b"
+    else:  # a list, a tuple or a scalar: numpy would turn True into 1.0
+        items = np.ravel(np.asarray(values, dtype=object))
+        boolean = any(isinstance(x, bool | np.bool_) for x in items)
+    if boolean:
+        raise InvalidInputError(path, "a boolean", "numbers (not True/False)")
+    try:
+        a = np.atleast_1d(np.asarray(values, dtype=np.float64))
+    except (TypeError, ValueError):
+        raise InvalidInputError(path, _brief(values), "numbers") from None
+    return a
+
+
+def _brief(values: Any) -> str:
+    """A short text of a value for an error message."""
+    text = repr(values)
+    return text if len(text) <= 40 else text[:39] + "…"
+
+
+def _validate_column(path: str, arr: NDArray[np.float64]) -> None:
+    """The scene schema's bounds of ``path`` on every element of a varied column."""
+    info = _numeric_key(path)
     ok = np.isfinite(arr)
     valid = ["finite"]
     for m in info.metadata:
@@ -284,7 +340,8 @@ def _columns(
 ) -> tuple[dict[str, NDArray[np.float64]], int]:
     arrays = {}
     for path, v in vary.items():
-        a = np.atleast_1d(np.asarray(v, dtype=np.float64))
+        _numeric_key(path)
+        a = _as_numbers(path, v)
         if a.ndim != 1:
             raise InvalidInputError(path, f"shape {a.shape}", "a 1-D array of values")
         if a.size == 0:
@@ -356,6 +413,7 @@ def sweep(
     Mechanisms that declare ``vectorised`` (built-in or a plugin's) are evaluated by one
     ``solve_many`` call; others are solved scene by scene.
     """
+    _check_call(scene, mechanism)
     h = _host(host)
     vary = dict(vary or {})
     if grid and not product:
@@ -596,6 +654,7 @@ def curve(
     MechanismNotApplicableError
         No mechanism gives a curve for the scene, or the one named does not.
     """
+    _check_call(scene, mechanism)
     h = _host(host)
     mech = _curve_mechanism(scene, mechanism, h)
     if displacements is None:
