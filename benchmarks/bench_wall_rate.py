@@ -8,7 +8,11 @@ of the peak between consecutive rates. Stop criterion: a change below 3 % betwee
 two; otherwise (and always, as a check) the peak is extrapolated to I → 0 from the last
 three rates (Richardson with the observed order; the error stated is the difference to
 the extrapolation from a first-order fit of the last two). ``--seeds`` repeats given rates
-with other specimens (the scatter of one realization).
+with other specimens (the scatter of one realization). Every seed with two or more rates
+gets its own changes and stop criterion, with three or more its own extrapolation; over
+the seeds: mean ± sd at every rate they all ran, the mean of their extrapolations (error:
+the seeds' sd and the largest extrapolation error in quadrature) and, with ``--compare``,
+the extrapolated peak over each seed's narrow wedge.
 
 Each run keeps its final state as ``OUT/<label>/checkpoint.npz`` (engine, histories,
 displacement snapshots): ``--analyse-only`` re-analyses them with the current code (for
@@ -230,20 +234,45 @@ def main() -> None:
                     f"{w['fixed_wall_depth']:.2f} m",
                     flush=True,
                 )
-    chain = [r for r in rows if r["seed"] == a.seed]
-    chain.sort(key=lambda r: -r["inertial_number"])
-    out: dict[str, Any] = {"runs": rows}
+    out: dict[str, Any] = {"runs": rows, "seeds": {}}
+    for seed in sorted({r["seed"] for r in rows}):
+        chain = {r["inertial_number"]: r for r in rows if r["seed"] == seed}  # one per rate
+        out["seeds"][seed] = study_of_seed(
+            seed, sorted(chain.values(), key=lambda r: -r["inertial_number"])
+        )
+    across_seeds(out)
+    if a.json_out:
+        a.json_out.write_text(json.dumps(out, indent=1))
+
+
+#: the figures extrapolated to I → 0
+EXTRAPOLATED = ("peak_thrust", "peak_displacement_ratio", "post_peak_extreme", "slip_angle")
+
+
+def narrow_wedge_peak(r: dict[str, Any]) -> float | None:
+    """The narrow wedge's horizontal thrust on a run's scene (with --compare) in N/m, as
+    the DEM's ``peak_thrust``; or None."""
+    nw = (r.get("compare") or {}).get("narrow_wedge") or {}
+    v = nw.get("horizontal_thrust")  # kN/m
+    return 1e3 * float(v) if isinstance(v, int | float) else None
+
+
+def study_of_seed(seed: int, chain: list[dict[str, Any]]) -> dict[str, Any]:
+    """One seed's halving sequence (fastest first): the change of the peak per halving,
+    the stop criterion and, from the last three rates, the extrapolation to I → 0."""
+    res: dict[str, Any] = {"rates": [r["inertial_number"] for r in chain]}
     if len(chain) >= 2:
-        print(f"\nchange of the peak per halving (seed {a.seed}):")
+        print(f"\nseed {seed}: change of the peak per halving")
         for r0, r1 in itertools.pairwise(chain):
             ch = (r1["peak_thrust"] - r0["peak_thrust"]) / r0["peak_thrust"]
             print(f"  I {r0['inertial_number']:.4e} -> {r1['inertial_number']:.4e}: {ch:+.1%}")
         last = (chain[-1]["peak_thrust"] - chain[-2]["peak_thrust"]) / chain[-2]["peak_thrust"]
-        out["converged"] = abs(last) < 0.03
-        print(f"  converged (|change| < 3 %): {out['converged']}")
+        res["last_change"] = last
+        res["converged"] = abs(last) < 0.03
+        print(f"  converged (|change| < 3 %): {res['converged']}")
     if len(chain) >= 3:
         ext = {}
-        for k in ("peak_thrust", "peak_displacement_ratio", "post_peak_extreme", "slip_angle"):
+        for k in EXTRAPOLATED:
             vals = [r[k] for r in chain]
             if any(v is None for v in vals[-3:]):
                 continue
@@ -254,9 +283,59 @@ def main() -> None:
                 print(f"  I -> 0, {k}: not converging (order {order}); no extrapolation")
             else:
                 print(f"  I -> 0, {k}: {e['extrapolated']:.6g} ± {e['error']:.3g} (order {order})")
-        out["extrapolation"] = ext
-    if a.json_out:
-        a.json_out.write_text(json.dumps(out, indent=1))
+        res["extrapolation"] = ext
+    nw = narrow_wedge_peak(chain[-1]) if chain else None
+    if nw is not None:
+        res["narrow_wedge_peak"] = nw
+    return res
+
+
+def mean_sd(xs: list[float]) -> tuple[float, float]:
+    m = sum(xs) / len(xs)
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (len(xs) - 1)) if len(xs) > 1 else 0.0
+    return m, sd
+
+
+def across_seeds(out: dict[str, Any]) -> None:
+    """Mean ± sd over the seeds at every rate all of them ran, and of their
+    extrapolations (the error of the mean's extrapolation: the seeds' sd and the largest
+    extrapolation error, added in quadrature)."""
+    seeds = out["seeds"]
+    if len(seeds) < 2:
+        return
+    rows = out["runs"]
+    common = set.intersection(
+        *({r["inertial_number"] for r in rows if r["seed"] == s} for s in seeds)
+    )
+    summary: dict[str, Any] = {"at_rate": {}, "extrapolated": {}}
+    print(f"\nacross seeds {sorted(seeds)}:")
+    for inum in sorted(common, reverse=True):
+        at = {}
+        for k in EXTRAPOLATED:
+            vals = [r[k] for r in rows if r["inertial_number"] == inum and r[k] is not None]
+            if len(vals) == len(seeds):
+                at[k] = mean_sd(vals)
+        summary["at_rate"][inum] = at
+        pk = at.get("peak_thrust")
+        if pk:
+            print(f"  I {inum:.4e}: peak {pk[0] / 1e3:.1f} ± {pk[1] / 1e3:.1f} kN/m")
+    for k in EXTRAPOLATED:
+        ex = [s.get("extrapolation", {}).get(k) for s in seeds.values()]
+        if len(ex) < 2 or any(e is None or e["extrapolated"] is None for e in ex):
+            continue
+        m, sd = mean_sd([e["extrapolated"] for e in ex])
+        err = math.hypot(sd, max(e["error"] for e in ex))
+        summary["extrapolated"][k] = {"mean": m, "sd": sd, "error": err}
+        print(f"  I -> 0, {k}: {m:.6g} ± {err:.3g} (seeds' sd {sd:.3g})")
+    ratios = []
+    for s in seeds.values():
+        e = s.get("extrapolation", {}).get("peak_thrust")
+        if e and e["extrapolated"] is not None and s.get("narrow_wedge_peak"):
+            ratios.append(e["extrapolated"] / s["narrow_wedge_peak"])
+    if len(ratios) == len(seeds):
+        summary["peak_over_narrow_wedge"] = mean_sd(ratios)
+        print(f"  I -> 0, peak / narrow wedge: {mean_sd(ratios)[0]:.3f} ± {mean_sd(ratios)[1]:.3f}")
+    out["across_seeds"] = summary
 
 
 if __name__ == "__main__":
