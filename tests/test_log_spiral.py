@@ -360,20 +360,20 @@ def test_auto_with_a_fixed_wall():
 
 def test_refusals():
     m = LogSpiral()
-    assert not m.applies(_scene("active"))
+    assert m.applies(_scene("active"))  # active: tests/test_log_spiral_active.py
     assert not m.applies(_scene("at-rest"))
     assert not m.applies(_scene(c=5, b=5))
     assert not m.applies(_scene(phi=30, b=-12))  # β < −0.3 φ
     assert not m.applies(_scene(phi=30, a=10))  # batter outside the domain
     assert not m.applies(_scene(phi=60))
-    with pytest.raises(MechanismNotApplicableError, match="passive"):
-        m.solve(_scene("active"))
+    with pytest.raises(MechanismNotApplicableError, match="at-rest"):
+        m.solve(_scene("at-rest"))
     cols = scene_columns(_scene())
     cols["backfill.slope"] = np.array([0.0, -20.0])  # type: ignore[assignment]
     with pytest.raises(InvalidInputError, match=r"row\[1\]"):
         m.solve_many(cols, mode="passive")
     with pytest.raises(MechanismNotApplicableError):
-        m.solve_many(scene_columns(_scene()), mode="active")
+        m.solve_many(scene_columns(_scene()), mode="at-rest")
 
 
 def test_sweep_is_vectorised_and_matches_solve():

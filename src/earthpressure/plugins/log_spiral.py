@@ -45,10 +45,13 @@ from earthpressure.hookspecs import hookimpl
 from earthpressure.validation import require_zero
 
 __all__ = [
+    "ACTIVE_DOMAIN",
     "DOMAIN",
     "LogSpiral",
     "SpiralSolution",
     "solve_spiral",
+    "solve_spiral_active",
+    "solve_spiral_active_scalar",
     "solve_spiral_scalar",
 ]
 
@@ -79,6 +82,14 @@ DOMAIN = {
     "friction_angle": (5.0, 55.0),
     "batter": (-20.0, 2.0),
     "slope_over_phi": (-0.1, 0.9),
+}
+
+#: The validated active domain (docs/theory/log-spiral.md, "Active pressure"), and
+#: δ >= β; c > 0 on level ground without tension (c <= q √Ka / 2).
+ACTIVE_DOMAIN = {
+    "friction_angle": (5.0, 55.0),
+    "batter": (-10.0, 0.0),
+    "slope_over_phi": (-0.8, 0.9),
 }
 
 
@@ -978,11 +989,13 @@ def _solve_rows(K: dict[str, Any], two: bool, n: int) -> tuple[Any, ...]:
 
 # ----------------------------------------------------------------------- plugin
 def _domain_reason(
-    mode: str, phi: float, delta: float, alpha: float, beta: float, c: float
+    mode: str, phi: float, delta: float, alpha: float, beta: float, c: float, q: float = 0.0
 ) -> str | None:
     """Why the mechanism does not treat these inputs (None if it does)."""
+    if mode == "active":
+        return _active_reason(phi, delta, alpha, beta, c, q)
     if mode != "passive":
-        return f"treats passive pressure only, not {mode} (use coulomb or rankine)"
+        return f"treats passive and active pressure only, not {mode} (use at-rest)"
     if c > 0 and beta != 0:
         return "treats cohesion on level ground only (backfill.slope = 0 with soil.cohesion > 0)"
     lo, hi = DOMAIN["friction_angle"]
@@ -1000,17 +1013,55 @@ def _domain_reason(
     return None
 
 
+def _active_reason(
+    phi: float, delta: float, alpha: float, beta: float, c: float, q: float
+) -> str | None:
+    """Why the active family does not treat these inputs (None if it does)."""
+    lo, hi = ACTIVE_DOMAIN["friction_angle"]
+    if not lo <= phi <= hi:
+        return f"active: needs {lo:g} <= soil.friction_angle φ <= {hi:g}, got {phi:g}"
+    lo, hi = ACTIVE_DOMAIN["batter"]
+    if not lo <= alpha <= hi:
+        return f"active: needs {lo:g} <= wall.batter α <= {hi:g}, got {alpha:g} (use coulomb)"
+    lo, hi = ACTIVE_DOMAIN["slope_over_phi"]
+    if not lo * phi <= beta <= hi * phi:
+        return (
+            f"active: needs {lo:g}·φ <= backfill.slope β <= {hi:g}·φ "
+            f"({lo * phi:.4g} … {hi * phi:.4g}), got {beta:g} (use coulomb)"
+        )
+    if delta < beta:
+        return (
+            f"active: needs wall.friction_angle δ >= backfill.slope β = {beta:g} "
+            f"(got δ = {delta:g}: the family lies below Coulomb's plane there; use coulomb)"
+        )
+    if c > 0:
+        if beta != 0:
+            return (
+                "active: treats cohesion on level ground only "
+                "(backfill.slope = 0 with soil.cohesion > 0)"
+            )
+        ka = math.tan(0.25 * math.pi - 0.5 * phi * _RAD) ** 2
+        cmax = 0.5 * q * math.sqrt(ka)
+        if c > cmax:
+            return (
+                f"active: needs soil.cohesion c <= q·√Ka/2 = {cmax:.4g} kPa (no tension in "
+                f"the Rankine zone), got {c:g}: a tension crack would open (use rankine)"
+            )
+    return None
+
+
 class LogSpiral(FailureMechanism):
-    """Log-spiral from the heel to the Rankine zone, free centre (passive; δ, α, β, q, c)."""
+    """Log-spiral from the heel to the Rankine zone: free centre (passive), Terzaghi's
+    centre on the Rankine boundary (active); δ, α, β, q, c."""
 
     name = "log-spiral"
-    title = "Log-spiral + Rankine zone, free centre (passive; δ, α, β, surcharge, cohesion)"
+    title = "Log-spiral + Rankine zone (passive: free centre; active: Terzaghi; δ, α, β, q, c)"
     references = (
         "K. Terzaghi (1943), Theoretical Soil Mechanics, ch. VII (log-spiral method)",
         "J. Kérisel and E. Absi (1990), Active and passive earth pressure tables",
         "docs/theory/log-spiral.md (the two-parameter family and its derivation)",
     )
-    modes = ("passive",)
+    modes = ("passive", "active")
     cost = 3
     vectorised = True
     reference = "earthpressure.testing.oracles:log_spiral"
@@ -1018,7 +1069,7 @@ class LogSpiral(FailureMechanism):
     def _refusal(self, scene: Scene) -> str | None:
         """Why the scene is outside the mechanism's domain (checks before any solve)."""
         if scene.mode not in self.modes:
-            return f"treats passive pressure only, not {scene.mode} (use coulomb or rankine)"
+            return f"treats passive and active pressure only, not {scene.mode} (use at-rest)"
         if scene.seismic.active:
             return "does not treat seismic loading (kh, kv != 0)"
         return _domain_reason(
@@ -1028,6 +1079,7 @@ class LogSpiral(FailureMechanism):
             scene.wall.batter,
             scene.backfill.slope,
             scene.soil.cohesion,
+            scene.backfill.surcharge,
         )
 
     def applies(self, scene: Scene) -> Applicability:
@@ -1039,6 +1091,14 @@ class LogSpiral(FailureMechanism):
         except MechanismNotApplicableError as exc:
             return Applicability.no(exc.reason)
         width = scene.backfill.width
+        if scene.mode == "active":
+            if width is not None and width < sol.critical_width:
+                return Applicability.yes(
+                    f"backfill.width B = {width:g} m < reach {sol.critical_width:.4g} m: the "
+                    "fixed wall cuts the active mechanism, not treated (use narrow-wedge)",
+                    exact=False,
+                )
+            return Applicability.yes()
         cut_ignored = not narrow_domain(scene_columns(scene))
         if width is not None and width < sol.critical_width and cut_ignored:
             return Applicability.yes(
@@ -1063,6 +1123,8 @@ class LogSpiral(FailureMechanism):
 
     @staticmethod
     def _solve(scene: Scene) -> SpiralSolution:
+        if scene.mode == "active":
+            return solve_spiral_active_scalar(scene_columns(scene))
         return solve_spiral_scalar(scene_columns(scene))
 
     def solve(self, scene: Scene) -> Result:
@@ -1071,6 +1133,8 @@ class LogSpiral(FailureMechanism):
         if r:
             raise MechanismNotApplicableError(self.name, r)
         sol = self._solve(scene)
+        if scene.mode == "active":
+            return self._active_result(scene, sol, t0)
         H, g = scene.wall.height, scene.soil.unit_weight
         d, a = scene.wall.friction_angle, scene.wall.batter
         notes = []
@@ -1127,6 +1191,54 @@ class LogSpiral(FailureMechanism):
             elapsed=time.perf_counter() - t0,
         )
 
+    def _active_result(self, scene: Scene, sol: SpiralSolution, t0: float) -> Result:
+        H, g = scene.wall.height, scene.soil.unit_weight
+        d, a = scene.wall.friction_angle, scene.wall.batter
+        notes = []
+        if sol.theta == 0.0:
+            notes.append(
+                "critical surface: the plane limit (Rankine's slip plane from the heel + "
+                "Rankine zone)"
+            )
+        else:
+            notes.append(
+                f"critical surface: log-spiral over Θ = {sol.theta / _RAD:.4g}° to the Rankine "
+                "active zone, centre on its boundary (Terzaghi)"
+            )
+        width = scene.backfill.width
+        if width is not None and width < sol.critical_width:
+            notes.append(
+                f"the fixed wall at B = {width:g} m cuts the mechanism (reach "
+                f"{sol.critical_width:.4g} m): not taken into account"
+            )
+        if scene.wall.displacement > 0:
+            notes.append("limit state: the displacement S is not used (fully mobilised)")
+        if scene.soil.softening is not None:
+            notes.append("peak friction angle used; softening is treated by narrow-wedge")
+        if scene.soil.cohesion > 0:
+            notes.append("no wall adhesion assumed (conservative)")
+        return linear_result(
+            mechanism=self.name,
+            mode=scene.mode,
+            height=H,
+            unit_weight=g,
+            thrust_gamma=float(sol.thrust_gamma),
+            thrust_q=float(sol.thrust_q),
+            inclination=d + a,
+            slip_angle=float(sol.slip_angle),
+            friction_angle=scene.soil.friction_angle,
+            notes=notes,
+            details={
+                "K": float(sol.thrust_gamma) / (0.5 * g * H * H),
+                "spiral_angle": float(sol.theta) / _RAD,
+                "regime": "rankine-zone",
+                "end_length": float(sol.ell),  # |AD| on the Rankine boundary
+                "critical_width": float(sol.critical_width),
+                "evaluations": int(sol.evaluations),
+            },
+            elapsed=time.perf_counter() - t0,
+        )
+
     def solve_many(self, columns: Mapping[str, ArrayLike], *, mode: str) -> dict[str, NDArray[Any]]:
         """Vectorised solve over ``scene_columns``-style columns (see ``earthpressure.sweep``).
 
@@ -1135,12 +1247,12 @@ class LogSpiral(FailureMechanism):
         """
         if mode not in self.modes:
             raise MechanismNotApplicableError(
-                self.name, f"treats passive pressure only, not {mode} (use coulomb or rankine)"
+                self.name, f"treats passive and active pressure only, not {mode} (use at-rest)"
             )
         c = {k: np.asarray(v, dtype=np.float64) for k, v in columns.items()}
         require_zero(self.name, c, ("seismic.kh", "seismic.kv"))
         _check_columns(c, mode)
-        sol = solve_spiral(c)
+        sol = solve_spiral_active(c) if mode == "active" else solve_spiral(c)
         thrust = np.asarray(sol.thrust)
         if not np.all(np.isfinite(thrust)):
             i = int(np.flatnonzero(~np.isfinite(thrust.reshape(-1)))[0])
@@ -1148,7 +1260,8 @@ class LogSpiral(FailureMechanism):
                 f"row[{i}]", "scene", "a scene where the log-spiral family is well-posed"
             )
         H, g = c["wall.height"], c["soil.unit_weight"]
-        incl = (c["wall.friction_angle"] - c["wall.batter"]) * _RAD
+        sign = 1.0 if mode == "active" else -1.0  # the wall friction: up (active), down
+        incl = (c["wall.friction_angle"] + sign * c["wall.batter"]) * _RAD
         eg, eq = sol.thrust_gamma, sol.thrust_q
         return {
             "thrust": thrust,
@@ -1172,12 +1285,13 @@ class LogSpiral(FailureMechanism):
 def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
     """Refuse (naming the first bad row) rows outside the mechanism's domain."""
     keys = ("soil.friction_angle", "wall.friction_angle", "wall.batter", "backfill.slope")
-    arrs = np.broadcast_arrays(*(c[k] for k in keys), c["soil.cohesion"])
-    p, d, a, b, coh = (np.reshape(x, -1) for x in arrs)
+    arrs = np.broadcast_arrays(*(c[k] for k in keys), c["soil.cohesion"], c["backfill.surcharge"])
+    p, d, a, b, coh, q = (np.reshape(x, -1) for x in arrs)
+    dom = ACTIVE_DOMAIN if mode == "active" else DOMAIN
     (plo, phi_), (alo, ahi), (blo, bhi) = (
-        DOMAIN["friction_angle"],
-        DOMAIN["batter"],
-        DOMAIN["slope_over_phi"],
+        dom["friction_angle"],
+        dom["batter"],
+        dom["slope_over_phi"],
     )
     bad = (
         ((coh > 0) & (b != 0))
@@ -1185,12 +1299,298 @@ def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
         | ~((alo <= a) & (a <= ahi))
         | ~((blo * p <= b) & (b <= bhi * p))
     )
+    if mode == "active":
+        ka = np.tan(0.25 * np.pi - 0.5 * p * _RAD) ** 2
+        bad |= (d < b) | (coh > 0.5 * q * np.sqrt(ka))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        reason = _domain_reason(mode, p[i], d[i], a[i], b[i], coh[i]) or "outside the domain"
+        reason = _domain_reason(mode, p[i], d[i], a[i], b[i], coh[i], q[i]) or "outside the domain"
         raise InvalidInputError(f"row[{i}]", "scene", reason)
 
 
 @hookimpl
 def ep_register_mechanisms(register):  # type: ignore[no-untyped-def]
     register(LogSpiral)
+
+
+# ======================================================================= active
+# Terzaghi's construction for active pressure (docs/theory/log-spiral.md, "Active
+# pressure"): the spiral r = r_B e^{−kτ} (k = tan φ: the radius shrinks as it turns
+# counter-clockwise from the heel) ends at D on the boundary L_A of Rankine's *active*
+# zone with its centre O on L_A, so that it meets the zone's rising slip line at D
+# without a kink. One parameter, Θ; the thrust is the maximum over Θ. Every formula of
+# the passive family holds with k → −k, Rankine's active stress, the wall friction and
+# the cohesion on the spiral reversed (they resist the soil's descent).
+
+#: Θ is sampled at 0, _ASTEP, 2·_ASTEP, ... (at most _ANSAMPLE samples) to bracket the
+#: maximum (the first sign change of dE/dΘ from + to −)
+_ASTEP = 0.1
+_ANSAMPLE = 16
+#: then refined until the bracket is narrower than _AXTOL (1 + Θ) or |dE/dΘ| < _AGTOL·E
+_AXTOL = 1e-10
+_AGTOL = 1e-12
+_ANREFINE = 40
+
+
+def _constants_active(c: Mapping[str, Any], xp: Any) -> dict[str, Any]:
+    """Per-scene constants of the active family (``xp`` = math or numpy): the keys of
+    :func:`_constants`, with Rankine's active stress, L_A the descending slip line of the
+    active zone through the wall top, k = −tan φ, the wall friction upwards on the soil
+    and the cohesion on the spiral and Bell's term reversed."""
+    H, g = c["wall.height"], c["soil.unit_weight"]
+    q, coh = c["backfill.surcharge"], c["soil.cohesion"]
+    p = c["soil.friction_angle"] * _RAD
+    dl = c["wall.friction_angle"] * _RAD
+    al = c["wall.batter"] * _RAD
+    be = c["backfill.slope"] * _RAD
+    atan2 = xp.arctan2 if xp is np else math.atan2
+    cb, sb = xp.cos(be), xp.sin(be)
+    sq = xp.sin(p + be) * xp.sin(p - be)
+    rr = xp.sqrt(xp.maximum(sq, 0.0) if xp is np else max(sq, 0.0))
+    ka = (cb - rr) / (cb + rr)  # Rankine's active ratio on the slope
+    sxx, sxz, szz = ka * cb * cb, ka * sb * cb, 1.0 + ka * sb * sb
+    # major principal direction in (0, π) (near the vertical); the slip lines make
+    # 45° − φ/2 with it: the descending one through A (L_A, direction u, pointing into
+    # the backfill and down) and the rising one from D to the surface (direction v)
+    th1 = 0.5 * atan2(2.0 * sxz, sxx - szz)
+    th1 = xp.mod(th1, math.pi) if xp is np else th1 % math.pi
+    au = th1 + (0.25 * math.pi - 0.5 * p) - math.pi
+    av = th1 - (0.25 * math.pi - 0.5 * p)
+    ax = -H * xp.tan(al)
+    ux, uz, vx, vz = xp.cos(au), xp.sin(au), xp.cos(av), xp.sin(av)
+    k = -xp.tan(p)
+    return {
+        "H": H, "g": g, "q": q, "c": -coh, "k": k, "beta": be,
+        "ax": ax, "az": H, "ux": ux, "uz": uz, "vx": vx, "vz": vz,
+        "Qx": ax, "Qz": H, "wx": ux, "wz": uz, "cut": False, "W": math.inf,
+        "sxx": sxx, "sxz": sxz, "szz": szz, "cc": -2.0 * coh * xp.sqrt(ka), "ka": ka,
+        "gx": xp.tan(be), "fx": xp.cos(dl + al), "fz": xp.sin(al + dl),
+        "nx": xp.cos(al), "nz": xp.sin(al), "t00": atan2(1.0, k),
+    }  # fmt: skip
+
+
+def _active_eval(t: Any, K: Mapping[str, Any], two: bool, xp: Any) -> tuple[Any, ...]:
+    """(dE/dΘ, E_γ, E_q, ℓ, admissible) of the member Θ = t (float or array, real).
+
+    ℓ = |AD| follows from the centre lying on L_A: with P = D ⊘ d̃ = −sin Θ·O,
+    (P + sin Θ·A) × u = 0, linear in ℓ. dE/dΘ by the complex step through ℓ(Θ).
+    """
+    tc = complex(t, _EPS) if xp is not np else t + 1j * _EPS
+    tr = _trig(tc, K, K.get("ser"), xp)
+    C = _coeffs(tr, K, two)
+    s, dtx, dtz = tr[0], tr[1], tr[2]
+    nd = dtx * dtx + dtz * dtz
+    ax, az, ux, uz = K["ax"], K["az"], K["ux"], K["uz"]
+    P0x, P0z = (ax * dtx + az * dtz) / nd, (az * dtx - ax * dtz) / nd
+    P1x, P1z = (ux * dtx + uz * dtz) / nd, (uz * dtx - ux * dtz) / nd
+    ell = -(s * (ax * uz - az * ux) + (P0x * uz - P0z * ux)) / (P1x * uz - P1z * ux)
+    n0, n1, n2, n3, p0, p1, p2, m03, m02, mu = C
+    m3, m2 = m03 + mu * ell, m02 + mu * ell
+    eg = (n0 + ell * (n1 + ell * (n2 + ell * n3))) / m3
+    eq = (p0 + ell * (p1 + ell * p2)) / m2 if two else 0.0 * eg
+    # the spiral leaves the heel into the soil: its tangent at B, at arg P + atan(1/k)
+    # (−sin Θ·O = P), has a positive component along the wall's normal (cos α, sin α)
+    Px, Pz = (P0x + ell * P1x).real, (P0z + ell * P1z).real
+    atan2 = np.arctan2 if xp is np else math.atan2
+    wB = atan2(Pz, Px) + K["t00"]
+    lr, m3r, m2r = ell.real, m3.real, m2.real
+    ok = (lr > 0.0) & (m3r > 0.0) & (xp.cos(wB) * K["nx"] + xp.sin(wB) * K["nz"] > 0.0)
+    if two:
+        ok = ok & (m2r > 0.0)
+    e = eg + eq
+    G = e.imag / _EPS
+    return G, eg.real, eq.real if two else 0.0 * eg.real, lr, ok
+
+
+def _active_G(t: float, K: dict[str, Any], two: bool) -> tuple[float, float, float, float] | None:
+    if t < _TSER and "ser" not in K:
+        K["ser"] = _series(K["k"], math)
+    G, eg, eq, ell, ok = _active_eval(t, K, two, math)
+    return (G, eg, eq, ell) if ok and math.isfinite(G) else None
+
+
+def _solve_active_scalar(K: dict[str, Any], two: bool) -> SpiralSolution:
+    """The maximum of E(Θ) over Terzaghi's active family (plain floats)."""
+    r0 = _active_G(0.0, K, two)
+    nev = 1
+    if r0 is None:
+        raise MechanismNotApplicableError("log-spiral", "no admissible active mechanism")
+    if r0[0] <= 0.0:  # E falls as the spiral curves: the plane limit is the maximum
+        return _finish(K, r0, 0.0, nev)
+    a, ra, b, rb = 0.0, r0, math.nan, None
+    for j in range(1, _ANSAMPLE + 1):
+        t = j * _ASTEP
+        r = _active_G(t, K, two)
+        nev += 1
+        if r is not None and r[0] > 0.0:
+            a, ra = t, r
+            continue
+        b, rb = t, r
+        break
+    if math.isnan(b):
+        raise MechanismNotApplicableError(
+            "log-spiral", f"dE/dΘ > 0 up to Θ = {a / _RAD:.4g}°: no maximum found"
+        )
+    # regula falsi with the Anderson–Björck correction on dE/dΘ; an inadmissible Θ lies
+    # beyond the admissible end next to it (counts as dE/dΘ < 0)
+    Ga, Gb = ra[0], (rb[0] if rb is not None else -math.inf)
+    side = 0
+    for _ in range(_ANREFINE):
+        if b - a <= _AXTOL * (1.0 + b) or min(Ga, -Gb) <= _AGTOL * (ra[1] + ra[2]):
+            break
+        x = b - Gb * (b - a) / (Gb - Ga) if Gb > -math.inf else 0.5 * (a + b)
+        if not a < x < b:
+            x = 0.5 * (a + b)
+        r = _active_G(x, K, two)
+        nev += 1
+        gx = -math.inf if r is None else r[0]
+        if gx > 0.0:
+            if side == 1 and Gb > -math.inf:
+                m = 1.0 - gx / Ga
+                Gb *= m if m > 0.0 else 0.5
+            a, Ga, ra, side = x, gx, r, 1  # type: ignore[assignment]
+        else:
+            if side == -1 and Gb > -math.inf and gx > -math.inf:
+                m = 1.0 - gx / Gb
+                Ga *= m if m > 0.0 else 0.5
+            b, Gb, rb, side = x, gx, r, -1
+    if rb is None:  # the bracket closed on the edge of the admissible family
+        raise MechanismNotApplicableError(
+            "log-spiral",
+            f"the thrust still rises where the active family ends (Θ = {a / _RAD:.6g}°)",
+        )
+    r, t = (ra, a) if ra[1] + ra[2] >= rb[1] + rb[2] else (rb, b)
+    if r0[1] + r0[2] > r[1] + r[2]:  # a secondary maximum below the plane limit
+        r, t = r0, 0.0
+    return _finish(K, r, t, nev)
+
+
+def _take(K: Mapping[str, Any], idx: NDArray[np.intp]) -> dict[str, Any]:
+    """The rows ``idx`` of the per-scene constants (series included)."""
+    out: dict[str, Any] = {}
+    for key, v in K.items():
+        if key == "ser":
+            out[key] = tuple([z[idx] for z in part] for part in v)
+        elif isinstance(v, np.ndarray) and v.ndim == 1:
+            out[key] = v[idx]
+        else:
+            out[key] = v
+    return out
+
+
+def _active_live(
+    t: F64, K: Mapping[str, Any], two: bool, live: NDArray[np.bool_]
+) -> tuple[F64, F64, F64, F64, NDArray[np.bool_]]:
+    """:func:`_active_eval` on the ``live`` rows only (gathered into a dense block); the
+    other rows read as inadmissible."""
+    n = t.shape[0]
+    idx = np.flatnonzero(live)
+    G, eg, eq, ell = (np.full(n, np.nan) for _ in range(4))
+    ok = np.zeros(n, dtype=bool)
+    if idx.size:
+        Ks = K if idx.size == n else _take(K, idx)
+        g_, eg_, eq_, ell_, ok_ = _active_eval(t[idx], Ks, two, np)
+        G[idx], eg[idx], eq[idx], ell[idx] = g_, eg_, eq_, ell_
+        ok[idx] = ok_ & np.isfinite(g_)
+    return G, eg, eq, ell, ok
+
+
+def _solve_active_rows(K: dict[str, Any], two: bool, n: int) -> list[Any]:
+    """:func:`_solve_active_scalar` on all rows at once (the same samples and steps)."""
+    inf = np.inf
+    zero = np.zeros(n)
+    G0, eg0, eq0, l0, ok0 = _active_live(zero, K, two, np.ones(n, dtype=bool))
+    nev = np.ones(n, dtype=np.int64)
+    plane = ok0 & (G0 <= 0.0)
+    a, Ga, ega, eqa, la = zero.copy(), G0.copy(), eg0.copy(), eq0.copy(), l0.copy()
+    b, Gb = np.full(n, np.nan), np.full(n, -inf)
+    egb, eqb, lb = (np.full(n, np.nan) for _ in range(3))
+    fb = np.zeros(n, dtype=bool)  # an admissible point sits at b
+    live = ok0 & ~plane
+    for j in range(1, _ANSAMPLE + 1):
+        if not live.any():
+            break
+        t = np.full(n, j * _ASTEP)
+        G, eg, eq, ell, ok = _active_live(t, K, two, live)
+        nev += live
+        up = live & ok & (G > 0.0)
+        a, Ga = np.where(up, t, a), np.where(up, G, Ga)
+        ega, eqa, la = np.where(up, eg, ega), np.where(up, eq, eqa), np.where(up, ell, la)
+        stop = live & ~up
+        b = np.where(stop, t, b)
+        Gb = np.where(stop, np.where(ok, G, -inf), Gb)
+        egb, eqb, lb = np.where(stop, eg, egb), np.where(stop, eq, eqb), np.where(stop, ell, lb)
+        fb |= stop & ok
+        live &= ~stop
+    nan = ~ok0 | (~plane & np.isnan(b))
+    frozen = plane | nan
+    side = np.zeros(n, dtype=np.int8)
+    for _ in range(_ANREFINE):
+        frozen |= b - a <= _AXTOL * (1.0 + b)
+        frozen |= np.minimum(Ga, -Gb) <= _AGTOL * (ega + eqa)
+        if frozen.all():
+            break
+        x = np.where(Gb > -inf, b - Gb * (b - a) / (Gb - Ga), 0.5 * (a + b))
+        x = np.where((a < x) & (x < b), x, 0.5 * (a + b))
+        x = np.where(frozen, a, x)
+        G, eg, eq, ell, ok = _active_live(x, K, two, ~frozen)
+        nev += ~frozen
+        gx = np.where(ok, G, -inf)
+        pos = ~frozen & (gx > 0.0)
+        neg = ~frozen & ~(gx > 0.0)
+        fin = Gb > -inf
+        ma = 1.0 - gx / Ga
+        Gb = np.where(pos & (side == 1) & fin, Gb * np.where(ma > 0.0, ma, 0.5), Gb)
+        mb = 1.0 - gx / Gb
+        Ga = np.where(neg & (side == -1) & fin & (gx > -inf), Ga * np.where(mb > 0.0, mb, 0.5), Ga)
+        a, Ga = np.where(pos, x, a), np.where(pos, gx, Ga)
+        ega, eqa, la = np.where(pos, eg, ega), np.where(pos, eq, eqa), np.where(pos, ell, la)
+        b, Gb = np.where(neg, x, b), np.where(neg, gx, Gb)
+        egb, eqb, lb = np.where(neg, eg, egb), np.where(neg, eq, eqb), np.where(neg, ell, lb)
+        fb = np.where(neg, ok, fb)
+        side = np.where(pos, 1, np.where(neg, -1, side)).astype(np.int8)
+    nan |= ~plane & ~fb  # the bracket closed on the edge of the admissible family
+    use_b = ~plane & fb & (egb + eqb > ega + eqa)
+    eg = np.where(use_b, egb, ega)
+    eq = np.where(use_b, eqb, eqa)
+    ell = np.where(use_b, lb, la)
+    theta = np.where(plane, 0.0, np.where(use_b, b, a))
+    lower = ~plane & (eg0 + eq0 > eg + eq)  # the plane limit above a secondary maximum
+    eg, eq = np.where(lower, eg0, eg), np.where(lower, eq0, eq)
+    ell, theta = np.where(lower, l0, ell), np.where(lower, 0.0, theta)
+    eg, eq = np.where(nan, np.nan, eg), np.where(nan, np.nan, eq)
+    slip, reach = _geometry(K, theta, np.where(nan, 1.0, ell), np)
+    return [eg + eq, eg, eq, theta, ell, slip, np.where(nan, np.nan, reach), nev]
+
+
+def solve_spiral_active(c: Mapping[str, ArrayLike]) -> SpiralSolution:
+    """The critical active mechanism for arrays of scenes (broadcast together),
+    vectorised: the algorithm of :func:`solve_spiral_active_scalar` on all rows at once,
+    in blocks; rows without an admissible maximum are NaN."""
+    cols = {key: np.asarray(v, dtype=np.float64) for key, v in c.items()}
+    shape = np.broadcast_shapes(*(np.shape(v) for v in cols.values()))
+    n = int(np.prod(shape)) if shape else 1
+    flat = {key: np.broadcast_to(v, shape).reshape(n) for key, v in cols.items()}
+    two = bool(np.any(flat["backfill.surcharge"] > 0) or np.any(flat["soil.cohesion"] > 0))
+    with np.errstate(all="ignore"):
+        K0 = _constants_active(flat, np)
+        K: dict[str, Any] = {
+            key: (np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
+                  if key not in ("cut", "W") else v)
+            for key, v in K0.items()
+        }  # fmt: skip
+        K["ser"] = _series(K["k"], np)
+        parts = [
+            _solve_active_rows(_take(K, np.arange(i, min(i + _BLOCK, n))), two, min(_BLOCK, n - i))
+            for i in range(0, n, _BLOCK)
+        ]
+        out = [np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))]
+    return _pack(out, np.zeros(n, dtype=np.int64), out[6], shape)
+
+
+def solve_spiral_active_scalar(c: Mapping[str, float]) -> SpiralSolution:
+    """The critical active mechanism of one scene in plain floats (the path of
+    ``solve``). Raises ``MechanismNotApplicableError`` if the family has no admissible
+    member or no maximum inside it."""
+    two = c["backfill.surcharge"] > 0 or c["soil.cohesion"] > 0
+    return _solve_active_scalar(_constants_active(c, math), two)

@@ -22,10 +22,12 @@ __all__ = [
     "brute_force_coulomb",
     "brute_force_janssen",
     "brute_force_log_spiral",
+    "brute_force_log_spiral_active",
     "brute_force_log_spiral_cut",
     "brute_force_narrow",
     "brute_force_narrow_scene",
     "brute_force_wedge",
+    "log_spiral_active_thrust",
     "log_spiral_cut_thrust",
     "log_spiral_thrust",
     "narrow_wedge_thrust",
@@ -742,3 +744,149 @@ def rotational_upper_bound(
 
     res = minimize(objective, x0, method="Nelder-Mead", options=options)
     return float(min(res.fun, thrust(bo, n)))
+
+
+# ---------------------------------------------------------------------- active log-spiral
+def log_spiral_active_thrust(
+    theta: float,
+    H: float,
+    gamma: float,
+    phi_deg: float,
+    delta_deg: float,
+    alpha_deg: float = 0.0,
+    beta_deg: float = 0.0,
+    q: float = 0.0,
+    c: float = 0.0,
+    *,
+    n: int = 4001,
+) -> tuple[float, float]:
+    """(E_γ, E_qc) of the member ``theta`` [rad] of Terzaghi's active log-spiral family
+    by direct geometry and quadrature, independent of the closed forms of
+    ``earthpressure.plugins.log_spiral``.
+
+    Rankine's active stress under the slope (principal directions by eigh); L_A the slip
+    line through the wall top A that descends into the backfill; the centre O = A + s u
+    on L_A and the spiral O + (B − O) e^{(−k+i)τ}, 0 <= τ <= Θ, from the heel B = 0, s
+    from the end D lying on L_A (one linear equation). The body A–B–spiral–D: polygon
+    (shoelace, Richardson); the Rankine traction −σ n on DA by Gauss–Legendre; the
+    cohesion c along the spiral (towards D: it resists the body's descent) as a sum of
+    c (P − O) × dP; the wall's force on the soil at (cos(δ+α), sin(δ+α)) (friction
+    upwards), E_γ at H/3, E_qc at H/2; moments about O. NaN where the member is not
+    admissible (|AD| <= 0, the spiral above the surface, behind the wall or across L_A,
+    a wall arm <= 0).
+    """
+    p, d, a, b = (x * _RAD for x in (phi_deg, delta_deg, alpha_deg, beta_deg))
+    cb, sb = math.cos(b), math.sin(b)
+    r = math.sqrt(max(math.sin(p + b) * math.sin(p - b), 0.0))
+    ka = (cb - r) / (cb + r)
+    S = np.array([[ka * cb * cb, ka * sb * cb], [ka * sb * cb, 1.0 + ka * sb * sb]])
+    w, v = np.linalg.eigh(S)
+    major = v[:, int(np.argmax(w))]
+    th1 = math.atan2(major[1], major[0])
+    dirs = []
+    for sg in (1.0, -1.0):
+        ang = th1 + sg * (math.pi / 4 - p / 2)
+        e = np.array([math.cos(ang), math.sin(ang)])
+        dirs.append(e if e[0] > 0 else -e)  # both families oriented into the backfill
+    u = min(dirs, key=lambda e: e[1])  # L_A: the one that descends
+    uc = complex(u[0], u[1])
+    A = complex(-H * math.tan(a), H)
+    k = math.tan(p)
+    wD = 1.0 - complex(
+        math.exp(-k * theta) * math.cos(theta), math.exp(-k * theta) * math.sin(theta)
+    )
+
+    def cross(x: complex, y: complex) -> float:
+        return x.real * y.imag - x.imag * y.real
+
+    # D = Oz w with Oz = A + s u on L_A: (A w − A + s u w) × u = 0
+    s = -cross(A * wD - A, uc) / cross(uc * wD, uc)
+    Oz = A + s * uc
+    D = Oz * wD
+    L = ((D - A) / uc).real
+    if not L > 0:
+        return math.nan, math.nan
+    tau = np.linspace(0.0, theta, n)
+    zs = Oz + (0.0 - Oz) * np.exp((-k + 1j) * tau)
+    pts = np.column_stack([zs.real, zs.imag])
+    Av = np.array([A.real, A.imag])
+    g = np.array([math.tan(b), -1.0])
+    nu = np.array([-u[1], u[0]])
+    if (
+        np.any((pts - Av) @ g < -1e-12 * H)
+        or np.any(pts[:, 0] * Av[1] - pts[:, 1] * Av[0] < -1e-12 * H * H)
+        or np.any((pts[:-1] - Av) @ nu > 1e-12 * H)
+    ):
+        return math.nan, math.nan
+    Oc = np.array([Oz.real, Oz.imag])
+    area, mx = _poly_integrals(Oc, pts, Av)
+    if n > 8:
+        a2, m2 = _poly_integrals(Oc, pts[::2], Av)
+        area, mx = (4 * area - a2) / 3, (4 * mx - m2) / 3
+    mw = -gamma * mx
+    xg, wg = np.polynomial.legendre.leggauss(40)
+    tq = 0.5 * (xg + 1)
+    Delta = L * u
+    P = Av[None, :] + tq[:, None] * Delta[None, :]
+    depth = (P - Av) @ g
+    n_out = np.array([-Delta[1], Delta[0]])  # outward normal × |DA| of the edge D → A
+
+    def sigma_n(sv: float, cpart: float) -> np.ndarray:
+        # σ n_out for σ = sv S + diag(−2c√Ka, 0) (Rankine–Bell, compression positive)
+        out: np.ndarray = sv * (S @ n_out) + np.array([cpart * n_out[0], 0.0])
+        return out
+
+    def moment(f: np.ndarray) -> float:
+        arm = P - Oc
+        return float(np.sum(0.5 * wg * (arm[:, 0] * f[:, 1] - arm[:, 1] * f[:, 0])))
+
+    fg = -np.array([sigma_n(gamma * dd, 0.0) for dd in depth])
+    fq = -np.repeat(sigma_n(q, -2.0 * c * math.sqrt(ka))[None, :], len(tq), axis=0)
+    m_ad_g, m_ad_q = moment(fg), moment(fq)
+    dP = np.diff(pts, axis=0)
+    mid = 0.5 * (pts[1:] + pts[:-1]) - Oc
+    mc = c * float(np.sum(mid[:, 0] * dP[:, 1] - mid[:, 1] * dP[:, 0])) if c else 0.0
+    F = np.array([math.cos(d + a), math.sin(d + a)])
+
+    def arm(f: float) -> float:
+        Pw = f * Av - Oc
+        return float(Pw[0] * F[1] - Pw[1] * F[0])
+
+    if arm(1 / 3) <= 0 or ((q or c) and arm(0.5) <= 0):
+        return math.nan, math.nan
+    return -(mw + m_ad_g) / arm(1 / 3), -(m_ad_q + mc) / arm(0.5)
+
+
+def brute_force_log_spiral_active(
+    H: float,
+    gamma: float,
+    phi_deg: float,
+    delta_deg: float,
+    alpha_deg: float = 0.0,
+    beta_deg: float = 0.0,
+    q: float = 0.0,
+    c: float = 0.0,
+    *,
+    n_theta: int = 400,
+) -> tuple[float, float]:
+    """(thrust, Θ [rad]) of the critical active member: the maximum of
+    :func:`log_spiral_active_thrust` on a scan of Θ in [1e-3, 0.98π] (401 points each),
+    refined by a bounded scalar search (4001 points) around the best sample."""
+    from scipy.optimize import minimize_scalar
+
+    def f(t: float, n: int = 4001) -> float:
+        eg, eq = log_spiral_active_thrust(t, H, gamma, phi_deg, delta_deg, alpha_deg,
+                                          beta_deg, q, c, n=n)  # fmt: skip
+        e = eg + eq
+        return e if math.isfinite(e) else -math.inf
+
+    ts = np.concatenate([[1e-3], np.linspace(0.01, 0.98 * math.pi, n_theta)])
+    vals = np.array([f(float(t), 401) for t in ts])
+    if not np.isfinite(vals).any():
+        return math.nan, math.nan
+    i = int(np.argmax(vals))
+    lo, hi = ts[max(i - 1, 0)], ts[min(i + 1, len(ts) - 1)]
+    res = minimize_scalar(lambda t: -f(t), bounds=(lo, hi), method="bounded",
+                          options={"xatol": 1e-10})  # fmt: skip
+    t = float(res.x) if -res.fun >= f(float(ts[i])) else float(ts[i])
+    return f(t), t
