@@ -16,7 +16,10 @@
    on random valid scenes, and the cost of one solve.
 6. log-spiral: one scalar solve interleaved with one narrow-wedge solve (ratio), the
    kernel alone (goal < 100 µs), and ``solve_many`` on random scenes of its whole domain
-   (goal >= 10⁶ scenes/s), checked against scalar solves; with the load average.
+   (goal >= 10⁶ scenes/s), checked against scalar solves; with the load average. Active
+   beside it, in the same interleaved rounds: one active ``LogSpiral.solve``, its kernel,
+   one active ``Coulomb.solve`` (ratio), and ``solve_many`` on random scenes of the
+   active domain, checked against scalar solves.
 
 ``--only 6`` runs row 6 alone.
 """
@@ -630,7 +633,14 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
 
     import earthpressure as ep
     from earthpressure.core.models import scene_columns
-    from earthpressure.plugins.log_spiral import DOMAIN, LogSpiral, solve_spiral_scalar
+    from earthpressure.plugins.classical import Coulomb
+    from earthpressure.plugins.log_spiral import (
+        ACTIVE_DOMAIN,
+        DOMAIN,
+        LogSpiral,
+        solve_spiral_active_scalar,
+        solve_spiral_scalar,
+    )
     from earthpressure.plugins.narrow_wedge import NarrowWedge
 
     load0 = os.getloadavg()[0]
@@ -641,7 +651,10 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
     )  # fmt: skip
     base = ep.default_scene()
     cs = scene_columns(s)
+    sa = s.model_copy(update={"mode": "active"})  # φ = 30°, δ = 20°: Θ* = 10.9°
+    csa, co = scene_columns(sa), Coulomb()
     m.solve(s), nw.solve(base), solve_spiral_scalar(cs)
+    m.solve(sa), co.solve(sa), solve_spiral_active_scalar(csa)
     # interleaved, so that machine noise hits all alike; batches of `per` calls short
     # enough (~ms) to fit in one time slice of a shared machine: the best batch is the
     # cost, and the CPU time of the best batch is printed beside it
@@ -651,11 +664,16 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
             "ls": lambda: [m.solve(s) for _ in range(per)],
             "nw": lambda: [nw.solve(base) for _ in range(per)],
             "k": lambda: [solve_spiral_scalar(cs) for _ in range(per)],
+            "la": lambda: [m.solve(sa) for _ in range(per)],
+            "ka": lambda: [solve_spiral_active_scalar(csa) for _ in range(per)],
+            "co": lambda: [co.solve(sa) for _ in range(per)],
         },
         rounds=7,
     )
     t1, t2, t3 = (best[k] / per for k in ("ls", "nw", "k"))
     c1, c3 = CPU["ls"] / per, CPU["k"] / per
+    ta, tka, tco = (best[k] / per for k in ("la", "ka", "co"))
+    ca, cka = CPU["la"] / per, CPU["ka"] / per
     rng = np.random.default_rng(3)
     cols = {k: np.full(n, v) for k, v in cs.items()}
     phi = rng.uniform(*DOMAIN["friction_angle"], n)
@@ -702,7 +720,37 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
             f"[6] solve_spiral_scalar: {baseline} {to * 1e6:.0f} µs, now {tn * 1e6:.0f} µs "
             f"(ratio {to / tn:.2f}); CPU time {co * 1e6:.0f} → {cn * 1e6:.0f} µs"
         )
+    # active: random scenes of the active domain (δ from max(0, β) to φ)
+    ca_cols = {k: np.full(n, v) for k, v in csa.items()}
+    phi = rng.uniform(*ACTIVE_DOMAIN["friction_angle"], n)
+    beta = phi * rng.uniform(*ACTIVE_DOMAIN["slope_over_phi"], n)
+    dmin = np.maximum(beta, 0.0)
+    ca_cols["soil.friction_angle"] = phi
+    ca_cols["backfill.slope"] = beta
+    ca_cols["wall.friction_angle"] = dmin + rng.uniform(0, 1, n) * (phi - dmin)
+    ca_cols["wall.batter"] = rng.uniform(*ACTIVE_DOMAIN["batter"], n)
+    ca_cols["backfill.surcharge"] = rng.choice([0.0, 10.0, 50.0], n)
+    m.solve_many({k: v[:1000] for k, v in ca_cols.items()}, mode="active")  # warm-up
+    bm = interleaved(
+        {"p": lambda: m.solve_many(cols, mode="passive"),
+         "a": lambda: m.solve_many(ca_cols, mode="active")},
+        rounds=2,
+    )  # fmt: skip
+    tam, tpm = bm["a"], bm["p"]
+    outa = m.solve_many(ca_cols, mode="active")
+    erra = []
+    for i in rng.choice(n, 200, replace=False):
+        ci = {k: float(v[i]) for k, v in ca_cols.items()}
+        erra.append(abs(outa["thrust"][i] / solve_spiral_active_scalar(ci).thrust - 1))
     load1 = os.getloadavg()[0]
+    print(
+        f"[6] log-spiral active (same rounds): one LogSpiral.solve {ta * 1e6:.0f} µs (CPU "
+        f"{ca * 1e6:.0f} µs), Coulomb.solve {tco * 1e6:.0f} µs (ratio {ta / tco:.1f}), "
+        f"kernel alone {tka * 1e6:.0f} µs (CPU {cka * 1e6:.0f} µs), ratio to the passive "
+        f"kernel {tka / t3:.2f}; solve_many on {n:.0e} random scenes of the active domain "
+        f"{n / tam:.2e} scenes/s (passive, interleaved: {n / tpm:.2e}); max rel. "
+        f"difference from scalar solves on 200 rows {max(erra):.1e}"
+    )
     print(
         f"[6] log-spiral (load {load0:.1f} → {load1:.1f} on {os.cpu_count()} cores): one "
         f"LogSpiral.solve {t1 * 1e6:.0f} µs (CPU {c1 * 1e6:.0f} µs), NarrowWedge.solve "

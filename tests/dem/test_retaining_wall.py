@@ -230,7 +230,10 @@ def test_small_active(small_active):
     assert fw["dem"] > 0.5 * d["fixed_wall_at_rest"] > 0
     assert ("fixed-wall force at peak", "eq. 7 (Coulomb Kp)") not in rows
     skipped = {s["mechanism"] for s in comp["skipped"]}
-    assert {"at-rest", "log-spiral"} <= skipped  # passive-only, at-rest-only
+    assert "at-rest" in skipped  # at-rest only
+    # the active log-spiral (issue 15) is solved, marked approximate: the fixed wall at
+    # B = 3 m lies inside its mechanism and is not treated
+    assert "log-spiral" not in skipped and "log-spiral" in mechs
     assert d["slip_angle"] is not None and d["slip_angle"] > 40
     assert (out / "compare.png").is_file() and (out / "displacement_field.png").is_file()
 

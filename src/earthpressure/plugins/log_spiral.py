@@ -1,4 +1,11 @@
-"""Built-in plugin ``log-spiral``: passive thrust on a curved slip surface.
+"""Built-in plugin ``log-spiral``: passive and active thrust on a curved slip surface.
+
+Active pressure (end of this module, ``solve_spiral_active*``): Terzaghi's construction,
+the spiral r = r_B e^{−kτ} from the heel to the boundary of Rankine's active zone with
+its centre on that boundary, the thrust the maximum over the one parameter Θ (the same
+closed forms with k → −k, Rankine's active stress, the wall friction and the cohesion
+reversed; docs/theory/log-spiral.md, "Active pressure"). The rest of this docstring is
+the passive family.
 
 A log-spiral from the heel, with its centre free, runs to the boundary of the Rankine
 zone under the backfill (the straight slip line from the wall top); the Rankine zone
