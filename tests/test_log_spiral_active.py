@@ -356,3 +356,11 @@ def test_a_fixed_wall_inside_the_mechanism_is_marked_approximate():
     a = LogSpiral().applies(s)
     assert a and not a.exact and "narrow-wedge" in a.reason
     assert LogSpiral().applies(_scene(d=20, width=2 * wide.details["critical_width"])).exact
+
+
+def test_softening_past_the_peak_is_marked_approximate():
+    base = ep.default_scene().with_values({"mode": "active", "backfill.width": 50.0})
+    assert LogSpiral().applies(base).exact
+    soft = base.with_values({"wall.displacement": 10 * base.peak_displacement})
+    a = LogSpiral().applies(soft)
+    assert a and not a.exact and "S > Sp" in a.reason

@@ -1067,6 +1067,7 @@ class LogSpiral(FailureMechanism):
         "K. Terzaghi (1943), Theoretical Soil Mechanics, ch. VII (log-spiral method)",
         "J. Kérisel and E. Absi (1990), Active and passive earth pressure tables",
         "docs/theory/log-spiral.md (the two-parameter family and its derivation)",
+        "docs/theory/log-spiral.md, Active pressure (Terzaghi's active construction)",
     )
     modes = ("passive", "active")
     cost = 3
@@ -1103,6 +1104,12 @@ class LogSpiral(FailureMechanism):
                 return Applicability.yes(
                     f"backfill.width B = {width:g} m < reach {sol.critical_width:.4g} m: the "
                     "fixed wall cuts the active mechanism, not treated (use narrow-wedge)",
+                    exact=False,
+                )
+            sp = scene.peak_displacement
+            if sp is not None and width is not None and scene.wall.displacement > sp:
+                return Applicability.yes(
+                    "S > Sp: ignores the strain softening of the backfill (use narrow-wedge)",
                     exact=False,
                 )
             return Applicability.yes()
