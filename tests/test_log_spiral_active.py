@@ -208,7 +208,7 @@ def test_vector_equals_scalar_on_a_block_of_random_scenes():
     d = np.maximum(b, 0) + rng.uniform(0, 1, n) * (phi - np.maximum(b, 0))
     a = rng.uniform(-10, 0, n)
     q = rng.choice([0.0, 1.0, 5.0], n)
-    c = np.where(b == 0, 0.5 * q * np.sqrt(K.rankine_ka(phi)) * rng.uniform(0, 1, n), 0.0)
+    c = np.where(b == 0, 0.25 * q * np.sqrt(K.rankine_ka(phi)) * rng.uniform(0, 1, n), 0.0)
     v = solve_spiral_active(_cols(phi, d, a, b, q, c))
     s = np.array(
         [solve_spiral_active_scalar(_one(*x)).thrust for x in zip(phi, d, a, b, q, c, strict=True)]
@@ -364,3 +364,26 @@ def test_softening_past_the_peak_is_marked_approximate():
     soft = base.with_values({"wall.displacement": 10 * base.peak_displacement})
     a = LogSpiral().applies(soft)
     assert a and not a.exact and "S > Sp" in a.reason
+
+
+def test_cohesion_that_puts_the_wall_top_in_tension_is_refused():
+    """At the bound c = q√Ka/2 Rankine's zone has no tension, but with δ > 0 the critical
+    mechanism's uniform part is slightly negative (−0.64 kN/m of 68 at φ = δ = 30°,
+    H = 5 m, q = 10 kPa): tension at the wall top, refused (a tension crack is not
+    treated); at δ = 0 it is Rankine's zero, accepted."""
+    ka = float(K.rankine_ka(30.0))
+    c = 0.5 * 10.0 * math.sqrt(ka)
+    rough, smooth = _scene(d=30.0, q=10.0, c=c, H=5.0), _scene(d=0.0, q=10.0, c=c, H=5.0)
+    a = LogSpiral().applies(rough)
+    assert not a and "tension" in a.reason
+    with pytest.raises(MechanismNotApplicableError, match="tension"):
+        LogSpiral().solve(rough)
+    r = LogSpiral().solve(smooth)
+    assert r.thrust == pytest.approx(0.5 * ka * 19 * 25, rel=1e-12)
+    cols = scene_columns(smooth)
+    cols["wall.friction_angle"] = np.array([0.0, 30.0])  # type: ignore[assignment]
+    with pytest.raises(InvalidInputError, match=r"row\[1\]\.soil\.cohesion"):
+        LogSpiral().solve_many(cols, mode="active")
+    # half the bound: no tension anywhere
+    ok = LogSpiral().solve(_scene(d=30.0, q=10.0, c=0.5 * c, H=5.0))
+    assert ok.details["K"] > 0 and ok.thrust > ok.details["K"] * 0.5 * 19 * 25

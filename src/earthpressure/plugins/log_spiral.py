@@ -1267,6 +1267,8 @@ class LogSpiral(FailureMechanism):
         require_zero(self.name, c, ("seismic.kh", "seismic.kv"))
         _check_columns(c, mode)
         sol = solve_spiral_active(c) if mode == "active" else solve_spiral(c)
+        if mode == "active":
+            _check_tension(c, sol)
         thrust = np.asarray(sol.thrust)
         if not np.all(np.isfinite(thrust)):
             i = int(np.flatnonzero(~np.isfinite(thrust.reshape(-1)))[0])
@@ -1320,6 +1322,23 @@ def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
         i = int(np.flatnonzero(bad)[0])
         reason = _domain_reason(mode, p[i], d[i], a[i], b[i], coh[i], q[i]) or "outside the domain"
         raise InvalidInputError(f"row[{i}]", "scene", reason)
+
+
+def _check_tension(c: Mapping[str, NDArray[np.float64]], sol: SpiralSolution) -> None:
+    """Refuse (naming the first row) active rows whose mechanism puts the wall top in
+    tension (a negative uniform part with c > 0): the tension crack is not treated."""
+    coh = np.broadcast_to(c["soil.cohesion"], np.shape(sol.thrust)).reshape(-1)
+    eq, e = np.reshape(sol.thrust_q, -1), np.reshape(sol.thrust, -1)
+    bad = (coh > 0) & (eq < -_TENSION * e)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InvalidInputError(
+            f"row[{i}].soil.cohesion",
+            float(coh[i]),
+            "a cohesion small enough that the critical active mechanism leaves the wall top "
+            f"without tension (its uniform part is {eq[i]:.4g} kN/m < 0: a tension crack "
+            "would open, not treated; use rankine)",
+        )
 
 
 @hookimpl
@@ -1607,4 +1626,17 @@ def solve_spiral_active_scalar(c: Mapping[str, float]) -> SpiralSolution:
     ``solve``). Raises ``MechanismNotApplicableError`` if the family has no admissible
     member or no maximum inside it."""
     two = c["backfill.surcharge"] > 0 or c["soil.cohesion"] > 0
-    return _solve_active_scalar(_constants_active(c, math), two)
+    sol = _solve_active_scalar(_constants_active(c, math), two)
+    if c["soil.cohesion"] > 0 and sol.thrust_q < -_TENSION * sol.thrust:
+        raise MechanismNotApplicableError(
+            "log-spiral",
+            f"active: with soil.cohesion c = {c['soil.cohesion']:g} the critical mechanism puts "
+            f"the wall top in tension (uniform part {sol.thrust_q:.4g} kN/m < 0): a tension "
+            "crack would open, not treated (use rankine, or a smaller c)",
+        )
+    return sol
+
+
+#: the uniform (surcharge + cohesion) part of an active thrust may not be below
+#: −_TENSION·E (rounding): a negative one is tension at the wall top
+_TENSION = 1e-12
