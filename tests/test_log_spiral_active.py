@@ -2,8 +2,8 @@
 "Active pressure").
 
 Exact limits: Rankine's Ka wherever Rankine's stress field solves the problem (smooth
-vertical wall under level ground, with surcharge and cohesion without tension; δ = β on
-a slope). Published procedure: EN 1997-1 Annex C.2, implemented here independently
+vertical wall under level ground, with surcharge and cohesion, with Rankine's tension
+crack; δ = β on a slope). Published procedure: EN 1997-1 Annex C.2, implemented here independently
 (:func:`en1997_c2_kagamma`). Invariants: never below planar Coulomb on the domain (Coulomb's
 active wedge is a kinematically admissible mechanism: a true active thrust is never
 below it), close to it on level ground, monotone in φ and δ, homogeneous in (γ, q, c);
@@ -332,7 +332,6 @@ def test_refusals_name_the_field_the_value_and_the_range():
         (_scene(a=-15), "wall.batter"),
         (_scene(phi=30, b=-25), "backfill.slope"),
         (_scene(phi=30, b=5, d=10, c=1, q=10), "level ground"),
-        (_scene(c=5, q=10), "soil.cohesion"),
         (_scene(phi=60), "soil.friction_angle"),
         (_scene(mode="at-rest"), "at-rest"),
     ):
@@ -344,9 +343,10 @@ def test_refusals_name_the_field_the_value_and_the_range():
     cols["backfill.slope"] = np.array([0.0, 25.0])  # type: ignore[assignment]
     with pytest.raises(InvalidInputError, match=r"row\[1\]"):
         m.solve_many(cols, mode="active")
-    cols = scene_columns(_scene(q=10))
+    cols = scene_columns(_scene(q=10, d=10))
     cols["soil.cohesion"] = np.array([0.0, 1.0, 4.0])  # type: ignore[assignment]
-    with pytest.raises(InvalidInputError, match=r"row\[2\].*tension"):
+    cols["backfill.slope"] = np.array([0.0, 0.0, 5.0])  # type: ignore[assignment]
+    with pytest.raises(InvalidInputError, match=r"row\[2\].*level ground"):
         m.solve_many(cols, mode="active")
 
 
@@ -366,24 +366,68 @@ def test_softening_past_the_peak_is_marked_approximate():
     assert a and not a.exact and "S > Sp" in a.reason
 
 
-def test_cohesion_that_puts_the_wall_top_in_tension_is_refused():
-    """At the bound c = q√Ka/2 Rankine's zone has no tension, but with δ > 0 the critical
-    mechanism's uniform part is slightly negative (−0.64 kN/m of 68 at φ = δ = 30°,
-    H = 5 m, q = 10 kPa): tension at the wall top, refused (a tension crack is not
-    treated); at δ = 0 it is Rankine's zero, accepted."""
-    ka = float(K.rankine_ka(30.0))
-    c = 0.5 * 10.0 * math.sqrt(ka)
-    rough, smooth = _scene(d=30.0, q=10.0, c=c, H=5.0), _scene(d=0.0, q=10.0, c=c, H=5.0)
-    a = LogSpiral().applies(rough)
-    assert not a and "tension" in a.reason
-    with pytest.raises(MechanismNotApplicableError, match="tension"):
-        LogSpiral().solve(rough)
-    r = LogSpiral().solve(smooth)
-    assert r.thrust == pytest.approx(0.5 * ka * 19 * 25, rel=1e-12)
-    cols = scene_columns(smooth)
-    cols["wall.friction_angle"] = np.array([0.0, 30.0])  # type: ignore[assignment]
-    with pytest.raises(InvalidInputError, match=r"row\[1\]\.soil\.cohesion"):
-        LogSpiral().solve_many(cols, mode="active")
-    # half the bound: no tension anywhere
-    ok = LogSpiral().solve(_scene(d=30.0, q=10.0, c=0.5 * c, H=5.0))
-    assert ok.details["K"] > 0 and ok.thrust > ok.details["K"] * 0.5 * 19 * 25
+@pytest.mark.parametrize(
+    ("phi", "q", "c", "H"),
+    [
+        (30.0, 10.0, 5.0, 6.0),
+        (30.0, 10.0, 20.0, 6.0),
+        (20.0, 0.0, 8.0, 4.0),
+        (40.0, 5.0, 60.0, 6.0),
+    ],
+)
+def test_smooth_wall_tension_crack_is_rankine(phi, q, c, H):
+    """δ = α = β = 0 with c > q√Ka/2: the crack depth (2c/√Ka − q)/γ, no pressure above
+    it, E = ½Ka γ (H − zc)² below it (0 when the crack reaches the heel), as `rankine`."""
+    s = _scene(phi=phi, q=q, c=c, H=H)
+    r, ran = LogSpiral().solve(s), ep.solve(s, "rankine")
+    assert r.thrust == pytest.approx(ran.thrust, rel=1e-12, abs=1e-12)
+    assert r.details["tension_crack_depth"] == pytest.approx(
+        ran.details["tension_crack_depth"], rel=1e-12
+    )
+    if r.thrust > 0:
+        assert r.application_height == pytest.approx(ran.application_height, rel=1e-12)
+        assert r.pressure.integral() == pytest.approx(r.thrust, rel=1e-9)
+    assert r.non_finite() is None
+
+
+@pytest.mark.parametrize("d", [10.0, 20.0, 30.0])
+def test_rough_wall_tension_crack(d):
+    """δ > 0: the crack reaches where the critical mechanism below it has no tension at
+    its top (E_q = 0): at least Rankine's depth; the wall carries less than without the
+    cohesion, and less with more cohesion; the vectorised solve agrees."""
+    base = _scene(phi=30.0, d=d, q=10.0, H=6.0)
+    e0 = LogSpiral().solve(base).thrust
+    prev = e0
+    for c in (2.0, 5.0, 10.0, 20.0):
+        s = base.with_values({"soil.cohesion": c})
+        r = LogSpiral().solve(s)
+        zr = ep.solve(s, "rankine").details["tension_crack_depth"]
+        zc = r.details["tension_crack_depth"]
+        assert zc >= zr - 1e-12
+        assert r.thrust < prev
+        prev = r.thrust
+        sol = solve_spiral_active_scalar(scene_columns(s))
+        if zc > 0:
+            assert 0.0 <= sol.thrust_q <= 1e-9 * sol.thrust  # no tension at the crack's bottom
+        v = LogSpiral().solve_many(scene_columns(s), mode="active")
+        assert float(v["tension_crack_depth"]) == pytest.approx(zc, rel=1e-9)
+        assert float(v["thrust"]) == pytest.approx(r.thrust, rel=1e-11)
+        assert float(v["application_height"]) == pytest.approx(r.application_height, rel=1e-9)
+
+
+def test_tension_crack_vector_equals_scalar():
+    rng = np.random.default_rng(16)
+    n = 120
+    phi = rng.uniform(5, 55, n)
+    d = rng.uniform(0, 1, n) * phi
+    a = rng.uniform(-10, 0, n)
+    q = rng.choice([0.0, 5.0, 20.0], n)
+    c = rng.uniform(0, 20, n)
+    H = rng.uniform(1, 10, n)
+    cols = _cols(phi, d, a, 0.0, q, c, H=H, g=18.0)
+    v = solve_spiral_active(cols)
+    for i in range(n):
+        s = solve_spiral_active_scalar({k: float(x[i]) for k, x in cols.items()})
+        assert float(v.thrust[i]) == pytest.approx(s.thrust, rel=1e-11, abs=1e-12)
+        assert float(v.crack[i]) == pytest.approx(s.crack, rel=1e-9, abs=1e-12)
+    assert np.any(v.crack > 0) and np.any(v.crack == H) and np.any(v.crack == 0)

@@ -46,7 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from earthpressure.core.interfaces import Applicability, FailureMechanism
 from earthpressure.core.models import Scene, scene_columns
-from earthpressure.core.results import Result, linear_result
+from earthpressure.core.results import PressureProfile, Result, linear_result
 from earthpressure.errors import InvalidInputError, MechanismNotApplicableError
 from earthpressure.hookspecs import hookimpl
 from earthpressure.validation import require_zero
@@ -92,7 +92,7 @@ DOMAIN = {
 }
 
 #: The validated active domain (docs/theory/log-spiral.md, "Active pressure"), and
-#: δ >= β; c > 0 on level ground without tension (c <= q √Ka / 2).
+#: δ >= β; c > 0 on level ground (with a tension crack where needed).
 ACTIVE_DOMAIN = {
     "friction_angle": (5.0, 55.0),
     "batter": (-10.0, 0.0),
@@ -117,6 +117,9 @@ class SpiralSolution:
     #: reach of the critical mechanism without a fixed wall: for backfill.width >= it,
     #: the result is the one without a fixed wall, exactly [m]
     critical_width: Any = math.nan
+    #: active c–φ: depth of the tension crack [m] (0: none); E_γ and E_q then act on
+    #: the wall below it (height H − crack), E_γ at (H − crack)/3, E_q at (H − crack)/2
+    crack: Any = 0.0
 
 
 class IllPosedError(ArithmeticError):
@@ -1041,19 +1044,11 @@ def _active_reason(
             f"active: needs wall.friction_angle δ >= backfill.slope β = {beta:g} "
             f"(got δ = {delta:g}: the family lies below Coulomb's plane there; use coulomb)"
         )
-    if c > 0:
-        if beta != 0:
-            return (
-                "active: treats cohesion on level ground only "
-                "(backfill.slope = 0 with soil.cohesion > 0)"
-            )
-        ka = math.tan(0.25 * math.pi - 0.5 * phi * _RAD) ** 2
-        cmax = 0.5 * q * math.sqrt(ka)
-        if c > cmax:
-            return (
-                f"active: needs soil.cohesion c <= q·√Ka/2 = {cmax:.4g} kPa (no tension in "
-                f"the Rankine zone), got {c:g}: a tension crack would open (use rankine)"
-            )
+    if c > 0 and beta != 0:
+        return (
+            "active: treats cohesion on level ground only "
+            "(backfill.slope = 0 with soil.cohesion > 0)"
+        )
     return None
 
 
@@ -1231,25 +1226,56 @@ class LogSpiral(FailureMechanism):
             notes.append("peak friction angle used; softening is treated by narrow-wedge")
         if scene.soil.cohesion > 0:
             notes.append("no wall adhesion assumed (conservative)")
-        return linear_result(
+        zc = float(sol.crack)
+        details = {
+            "K": float(sol.thrust_gamma) / (0.5 * g * H * H),
+            "spiral_angle": float(sol.theta) / _RAD,
+            "regime": "rankine-zone",
+            "end_length": float(sol.ell),  # |AD| on the Rankine boundary
+            "critical_width": float(sol.critical_width),
+            "evaluations": int(sol.evaluations),
+        }
+        if scene.soil.cohesion > 0:
+            details["tension_crack_depth"] = zc
+        if zc == 0.0:
+            return linear_result(
+                mechanism=self.name,
+                mode=scene.mode,
+                height=H,
+                unit_weight=g,
+                thrust_gamma=float(sol.thrust_gamma),
+                thrust_q=float(sol.thrust_q),
+                inclination=d + a,
+                slip_angle=float(sol.slip_angle),
+                friction_angle=scene.soil.friction_angle,
+                notes=notes,
+                details=details,
+                elapsed=time.perf_counter() - t0,
+            )
+        # tension crack: no pressure above zc; below it E_γ triangular and E_q uniform on
+        # the wall's remaining height h = H − zc
+        notes.append(
+            f"tension crack to {zc:.4g} m: the mechanism below it, the cracked layer a "
+            "surcharge (no pressure above it)"
+        )
+        h, eg, eq = H - zc, float(sol.thrust_gamma), float(sol.thrust_q)
+        e = eg + eq
+        z = np.unique(np.concatenate([np.linspace(0.0, H, 41), [zc]]))
+        pz = np.where(z >= zc, (2.0 * eg / (h * h)) * (z - zc) + eq / h, 0.0) if h > 0 else 0 * z
+        r = math.radians(d + a)
+        return Result(
             mechanism=self.name,
             mode=scene.mode,
-            height=H,
-            unit_weight=g,
-            thrust_gamma=float(sol.thrust_gamma),
-            thrust_q=float(sol.thrust_q),
-            inclination=d + a,
+            thrust=e,
+            horizontal_thrust=e * math.cos(r),
+            vertical_thrust=e * math.sin(r),
+            coefficient=e / (0.5 * g * H * H),
             slip_angle=float(sol.slip_angle),
             friction_angle=scene.soil.friction_angle,
-            notes=notes,
-            details={
-                "K": float(sol.thrust_gamma) / (0.5 * g * H * H),
-                "spiral_angle": float(sol.theta) / _RAD,
-                "regime": "rankine-zone",
-                "end_length": float(sol.ell),  # |AD| on the Rankine boundary
-                "critical_width": float(sol.critical_width),
-                "evaluations": int(sol.evaluations),
-            },
+            application_height=(eg * h / 3 + eq * h / 2) / e if e > 0 else 0.0,
+            pressure=PressureProfile(z, pz, pz * math.cos(r)),
+            notes=tuple(notes),
+            details=details,
             elapsed=time.perf_counter() - t0,
         )
 
@@ -1267,8 +1293,6 @@ class LogSpiral(FailureMechanism):
         require_zero(self.name, c, ("seismic.kh", "seismic.kv"))
         _check_columns(c, mode)
         sol = solve_spiral_active(c) if mode == "active" else solve_spiral(c)
-        if mode == "active":
-            _check_tension(c, sol)
         thrust = np.asarray(sol.thrust)
         if not np.all(np.isfinite(thrust)):
             i = int(np.flatnonzero(~np.isfinite(thrust.reshape(-1)))[0])
@@ -1279,7 +1303,7 @@ class LogSpiral(FailureMechanism):
         sign = 1.0 if mode == "active" else -1.0  # the wall friction: up (active), down
         incl = (c["wall.friction_angle"] + sign * c["wall.batter"]) * _RAD
         eg, eq = sol.thrust_gamma, sol.thrust_q
-        return {
+        out: dict[str, NDArray[Any]] = {
             "thrust": thrust,
             "thrust_gamma": eg,
             "thrust_q": eq,
@@ -1290,12 +1314,19 @@ class LogSpiral(FailureMechanism):
             "friction_angle": np.broadcast_to(c["soil.friction_angle"], np.shape(thrust)).astype(
                 np.float64
             ),
-            "application_height": (eg * H / 3 + eq * H / 2) / thrust,
+            "application_height": np.where(
+                thrust > 0, (eg * (H - sol.crack) / 3 + eq * (H - sol.crack) / 2) / thrust, 0.0
+            )
+            if mode == "active"
+            else (eg * H / 3 + eq * H / 2) / thrust,
             "spiral_angle": sol.theta / _RAD,
             "critical_width": sol.critical_width,
             # the names, as in solve()'s details (code 1: the fixed wall; 0: the Rankine zone)
             "regime": np.where(np.asarray(sol.regime) == 1, "fixed-wall", "rankine-zone"),
         }
+        if mode == "active":  # as solve()'s details (0: no crack)
+            out["tension_crack_depth"] = np.asarray(sol.crack, dtype=np.float64)
+        return out
 
 
 def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
@@ -1316,29 +1347,11 @@ def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
         | ~((blo * p <= b) & (b <= bhi * p))
     )
     if mode == "active":
-        ka = np.tan(0.25 * np.pi - 0.5 * p * _RAD) ** 2
-        bad |= (d < b) | (coh > 0.5 * q * np.sqrt(ka))
+        bad |= d < b
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
         reason = _domain_reason(mode, p[i], d[i], a[i], b[i], coh[i], q[i]) or "outside the domain"
         raise InvalidInputError(f"row[{i}]", "scene", reason)
-
-
-def _check_tension(c: Mapping[str, NDArray[np.float64]], sol: SpiralSolution) -> None:
-    """Refuse (naming the first row) active rows whose mechanism puts the wall top in
-    tension (a negative uniform part with c > 0): the tension crack is not treated."""
-    coh = np.broadcast_to(c["soil.cohesion"], np.shape(sol.thrust)).reshape(-1)
-    eq, e = np.reshape(sol.thrust_q, -1), np.reshape(sol.thrust, -1)
-    bad = (coh > 0) & (eq < -_TENSION * e)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise InvalidInputError(
-            f"row[{i}].soil.cohesion",
-            float(coh[i]),
-            "a cohesion small enough that the critical active mechanism leaves the wall top "
-            f"without tension (its uniform part is {eq[i]:.4g} kN/m < 0: a tension crack "
-            "would open, not treated; use rankine)",
-        )
 
 
 @hookimpl
@@ -1442,7 +1455,9 @@ def _active_G(t: float, K: dict[str, Any], two: bool) -> tuple[float, float, flo
     return (G, eg, eq, ell) if ok and math.isfinite(G) else None
 
 
-def _solve_active_scalar(K: dict[str, Any], two: bool) -> SpiralSolution:
+def _solve_active_scalar(
+    K: dict[str, Any], two: bool, xtol: float = _AXTOL, gtol: float = _AGTOL
+) -> SpiralSolution:
     """The maximum of E(Θ) over Terzaghi's active family (plain floats)."""
     r0 = _active_G(0.0, K, two)
     nev = 1
@@ -1469,7 +1484,7 @@ def _solve_active_scalar(K: dict[str, Any], two: bool) -> SpiralSolution:
     Ga, Gb = ra[0], (rb[0] if rb is not None else -math.inf)
     side = 0
     for _ in range(_ANREFINE):
-        if b - a <= _AXTOL * (1.0 + b) or min(Ga, -Gb) <= _AGTOL * (ra[1] + ra[2]):
+        if b - a <= xtol * (1.0 + b) or min(Ga, -Gb) <= gtol * (ra[1] + ra[2]):
             break
         x = b - Gb * (b - a) / (Gb - Ga) if Gb > -math.inf else 0.5 * (a + b)
         if not a < x < b:
@@ -1528,7 +1543,9 @@ def _active_live(
     return G, eg, eq, ell, ok
 
 
-def _solve_active_rows(K: dict[str, Any], two: bool, n: int) -> list[Any]:
+def _solve_active_rows(
+    K: dict[str, Any], two: bool, n: int, xtol: float = _AXTOL, gtol: float = _AGTOL
+) -> list[Any]:
     """:func:`_solve_active_scalar` on all rows at once (the same samples and steps)."""
     inf = np.inf
     zero = np.zeros(n)
@@ -1559,8 +1576,8 @@ def _solve_active_rows(K: dict[str, Any], two: bool, n: int) -> list[Any]:
     frozen = plane | nan
     side = np.zeros(n, dtype=np.int8)
     for _ in range(_ANREFINE):
-        frozen |= b - a <= _AXTOL * (1.0 + b)
-        frozen |= np.minimum(Ga, -Gb) <= _AGTOL * (ega + eqa)
+        frozen |= b - a <= xtol * (1.0 + b)
+        frozen |= np.minimum(Ga, -Gb) <= gtol * (ega + eqa)
         if frozen.all():
             break
         x = np.where(Gb > -inf, b - Gb * (b - a) / (Gb - Ga), 0.5 * (a + b))
@@ -1599,26 +1616,102 @@ def _solve_active_rows(K: dict[str, Any], two: bool, n: int) -> list[Any]:
 def solve_spiral_active(c: Mapping[str, ArrayLike]) -> SpiralSolution:
     """The critical active mechanism for arrays of scenes (broadcast together),
     vectorised: the algorithm of :func:`solve_spiral_active_scalar` on all rows at once,
-    in blocks; rows without an admissible maximum are NaN."""
+    in blocks, the tension crack included; rows without an admissible maximum are NaN."""
     cols = {key: np.asarray(v, dtype=np.float64) for key, v in c.items()}
     shape = np.broadcast_shapes(*(np.shape(v) for v in cols.values()))
     n = int(np.prod(shape)) if shape else 1
-    flat = {key: np.broadcast_to(v, shape).reshape(n) for key, v in cols.items()}
-    two = bool(np.any(flat["backfill.surcharge"] > 0) or np.any(flat["soil.cohesion"] > 0))
+    flat = {key: np.broadcast_to(v, shape).reshape(n).copy() for key, v in cols.items()}
     with np.errstate(all="ignore"):
-        K0 = _constants_active(flat, np)
-        K: dict[str, Any] = {
-            key: (np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
-                  if key not in ("cut", "W") else v)
-            for key, v in K0.items()
-        }  # fmt: skip
-        K["ser"] = _series(K["k"], np)
-        parts = [
-            _solve_active_rows(_take(K, np.arange(i, min(i + _BLOCK, n))), two, min(_BLOCK, n - i))
-            for i in range(0, n, _BLOCK)
-        ]
-        out = [np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))]
-    return _pack(out, np.zeros(n, dtype=np.int64), out[6], shape)
+        out = _solve_active_flat(flat, n)
+        crack = np.zeros(n)
+        coh = flat["soil.cohesion"]
+        rows = np.flatnonzero((coh > 0) & (out[2] < -_TENSION * out[0]))
+        if rows.size:
+            sub = {key: v[rows] for key, v in flat.items()}
+            part, z = _with_crack_rows(sub, [x[rows] for x in out])
+            for j in range(len(out)):
+                out[j][rows] = part[j]
+            crack[rows] = z
+    sol = _pack(out, np.zeros(n, dtype=np.int64), out[6], shape)
+    return _replace(sol, crack=np.reshape(crack, shape))
+
+
+def _solve_active_flat(
+    flat: dict[str, Any], n: int, xtol: float = _AXTOL, gtol: float = _AGTOL
+) -> list[Any]:
+    """[E, E_γ, E_q, Θ, ℓ, slip angle, reach, evaluations] of flat rows (no crack)."""
+    two = bool(np.any(flat["backfill.surcharge"] > 0) or np.any(flat["soil.cohesion"] > 0))
+    K0 = _constants_active(flat, np)
+    K: dict[str, Any] = {
+        key: (np.broadcast_to(np.asarray(v, dtype=np.float64), (n,)).copy()
+              if key not in ("cut", "W") else v)
+        for key, v in K0.items()
+    }  # fmt: skip
+    K["ser"] = _series(K["k"], np)
+    parts = [
+        _solve_active_rows(
+            _take(K, np.arange(i, min(i + _BLOCK, n))), two, min(_BLOCK, n - i), xtol, gtol
+        )
+        for i in range(0, n, _BLOCK)
+    ]
+    return [np.concatenate([p[j] for p in parts]) for j in range(len(parts[0]))]
+
+
+def _with_crack_rows(c: dict[str, Any], out0: list[Any]) -> tuple[list[Any], Any]:
+    """:func:`_with_crack_scalar` on rows (the same Illinois steps, all rows at once)."""
+    n = c["wall.height"].shape[0]
+    H, phi = c["wall.height"], c["soil.friction_angle"]
+    nev = out0[7].astype(np.int64)
+
+    def F(z: Any, live: Any) -> list[Any]:
+        idx = np.flatnonzero(live)
+        res = [np.full(n, np.nan) for _ in range(8)]
+        if idx.size:
+            red = _reduced({k: v[idx] for k, v in c.items()}, z[idx])
+            r = _solve_active_flat(red, idx.size, _AXTOL_CRACK, _AGTOL_CRACK)
+            for j in range(8):
+                res[j][idx] = r[j]
+            nev[idx] += r[7].astype(np.int64)
+        return res
+
+    lo, hi = _crack_start(c, np), H * (1.0 - 1e-9)
+    full = lo >= hi  # cracked to the heel
+    rlo = F(lo, ~full & (lo > 0))
+    rlo = [np.where(lo > 0, a, b) for a, b in zip(rlo, out0, strict=True)]
+    flo = rlo[2]
+    at_lo = ~full & (flo >= -_TENSION * rlo[0])
+    live = ~full & ~at_lo
+    rhi = F(hi, live)
+    fhi = rhi[2]
+    full |= live & (fhi < 0.0)
+    live &= ~full
+    side = np.zeros(n, dtype=np.int8)
+    for _ in range(_NCRACK):
+        live &= ~((hi - lo <= _ZTOL * (H - lo)) | (fhi <= _TENSION * rhi[0]))
+        if not live.any():
+            break
+        z = hi - fhi * (hi - lo) / (fhi - flo)
+        z = np.where((lo < z) & (z < hi), z, 0.5 * (lo + hi))
+        rz = F(z, live)
+        fz = rz[2]
+        neg, pos = live & (fz < 0.0), live & ~(fz < 0.0)
+        fhi = np.where(neg & (side == -1), 0.5 * fhi, fhi)
+        flo = np.where(pos & (side == 1), 0.5 * flo, flo)
+        lo, flo = np.where(neg, z, lo), np.where(neg, fz, flo)
+        hi, fhi = np.where(pos, z, hi), np.where(pos, fz, fhi)
+        rhi = [np.where(pos, a, b) for a, b in zip(rz, rhi, strict=True)]
+        side = np.where(neg, -1, np.where(pos, 1, side)).astype(np.int8)
+    r = [np.where(at_lo, a, b) for a, b in zip(rlo, rhi, strict=True)]
+    z = np.where(at_lo, lo, hi)
+    eq = np.maximum(r[2], 0.0)
+    K = _constants_active(c, np)
+    reach = r[6] + z * (K["vx"] / K["vz"] + np.tan(c["wall.batter"] * _RAD))
+    out = [r[1] + eq, r[1], eq, r[3], r[4], r[5], reach, nev]
+    zero = [0.0 * H, 0.0 * H, 0.0 * H, 0.0 * H, 0.0 * H, 45.0 + 0.5 * phi, 0.0 * H, nev]
+    out = [np.where(full, a, b) for a, b in zip(zero, out, strict=True)]
+    bad = (c["backfill.slope"] != 0) & ~full
+    out = [np.where(bad, np.nan, x) if j < 7 else x for j, x in enumerate(out)]
+    return out, np.where(full, H, z)
 
 
 def solve_spiral_active_scalar(c: Mapping[str, float]) -> SpiralSolution:
@@ -1628,13 +1721,95 @@ def solve_spiral_active_scalar(c: Mapping[str, float]) -> SpiralSolution:
     two = c["backfill.surcharge"] > 0 or c["soil.cohesion"] > 0
     sol = _solve_active_scalar(_constants_active(c, math), two)
     if c["soil.cohesion"] > 0 and sol.thrust_q < -_TENSION * sol.thrust:
-        raise MechanismNotApplicableError(
-            "log-spiral",
-            f"active: with soil.cohesion c = {c['soil.cohesion']:g} the critical mechanism puts "
-            f"the wall top in tension (uniform part {sol.thrust_q:.4g} kN/m < 0): a tension "
-            "crack would open, not treated (use rankine, or a smaller c)",
-        )
+        return _with_crack_scalar(c, sol)
     return sol
+
+
+def _reduced(c: Mapping[str, Any], z: Any) -> dict[str, Any]:
+    """The scene below a tension crack of depth z (level ground): the wall from the heel
+    to the crack's bottom, the cracked layer a surcharge γz on it."""
+    H, g = c["wall.height"], c["soil.unit_weight"]
+    return {**c, "wall.height": H - z, "backfill.surcharge": c["backfill.surcharge"] + g * z}
+
+
+def _crack_start(c: Mapping[str, Any], xp: Any) -> Any:
+    """Rankine's crack depth (2c/√Ka − q)/γ, at least 0 (level ground)."""
+    p = c["soil.friction_angle"] * _RAD
+    ska = xp.tan(0.25 * math.pi - 0.5 * p)
+    z = (2.0 * c["soil.cohesion"] / ska - c["backfill.surcharge"]) / c["soil.unit_weight"]
+    return xp.maximum(z, 0.0) if xp is np else max(z, 0.0)
+
+
+def _with_crack_scalar(c: Mapping[str, float], sol0: SpiralSolution) -> SpiralSolution:
+    """The active thrust with a tension crack (docs: "Tension crack"): the least depth z
+    at which the critical mechanism of the scene below the crack has no tension at its
+    top (E_q(z) = 0, E_q rising with z), by the Illinois method on [Rankine's depth, H)."""
+    H = c["wall.height"]
+    if c["backfill.slope"] != 0:
+        raise MechanismNotApplicableError(
+            "log-spiral", "active: the tension crack is treated on level ground only"
+        )
+    nev = sol0.evaluations
+
+    def F(z: float) -> tuple[float, SpiralSolution]:
+        nonlocal nev
+        s = _solve_active_scalar(
+            _constants_active(_reduced(c, z), math), True, _AXTOL_CRACK, _AGTOL_CRACK
+        )
+        nev += s.evaluations
+        return s.thrust_q, s
+
+    lo, hi = _crack_start(c, math), H * (1.0 - 1e-9)
+    if lo >= hi:
+        return _crack_solution(c, None, H, nev)
+    flo, slo = F(lo) if lo > 0 else (sol0.thrust_q, sol0)
+    if flo >= -_TENSION * slo.thrust:  # Rankine's crack depth already leaves no tension
+        return _crack_solution(c, slo, lo, nev)
+    fhi, shi = F(hi)
+    if fhi < 0.0:  # tension down to the heel: the wall carries nothing
+        return _crack_solution(c, None, H, nev)
+    side = 0
+    for _ in range(_NCRACK):
+        if hi - lo <= _ZTOL * (H - lo) or fhi <= _TENSION * shi.thrust:
+            break
+        z = hi - fhi * (hi - lo) / (fhi - flo)
+        if not lo < z < hi:
+            z = 0.5 * (lo + hi)
+        fz, sz = F(z)
+        if fz < 0.0:
+            if side == -1:
+                fhi *= 0.5
+            lo, flo, side = z, fz, -1
+        else:
+            if side == 1:
+                flo *= 0.5
+            hi, fhi, shi, side = z, fz, sz, 1
+    return _crack_solution(c, shi, hi, nev)
+
+
+def _crack_solution(
+    c: Mapping[str, float], s: SpiralSolution | None, z: float, nev: int
+) -> SpiralSolution:
+    """The solution below a crack of depth z (``s`` None: cracked to the heel, E = 0);
+    the reach is continued through the cracked layer to the surface."""
+    if s is None:
+        return SpiralSolution(0.0, 0.0, 0.0, 0.0, 0.0, 45.0 + 0.5 * c["soil.friction_angle"],
+                              0.0, nev, 0, 0.0, c["wall.height"])  # fmt: skip
+    K = _constants_active(c, math)
+    reach = s.reach + z * (K["vx"] / K["vz"] + math.tan(c["wall.batter"] * _RAD))
+    eq = max(s.thrust_q, 0.0)  # >= −_TENSION·E: rounding
+    return SpiralSolution(s.thrust_gamma + eq, s.thrust_gamma, eq, s.theta, s.ell,
+                          s.slip_angle, reach, nev, 0, reach, z)  # fmt: skip
+
+
+#: tension crack: the bracket on its depth is closed to _ZTOL·(H − depth), at most
+#: _NCRACK steps;
+#: the mechanism below the crack is solved to a tighter tolerance on Θ (E_q is not
+#: stationary in Θ: with the default tolerance it is noisy at ~1e-9 E, as a function of z)
+_ZTOL = 1e-12
+_NCRACK = 60
+_AXTOL_CRACK = 1e-14
+_AGTOL_CRACK = 1e-15
 
 
 #: the uniform (surcharge + cohesion) part of an active thrust may not be below
