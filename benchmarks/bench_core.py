@@ -653,8 +653,10 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
     cs = scene_columns(s)
     sa = s.model_copy(update={"mode": "active"})  # φ = 30°, δ = 20°: Θ* = 10.9°
     csa, co = scene_columns(sa), Coulomb()
+    # c–φ with a tension crack (c = 20 kPa, q = 10 kPa: crack 3.1 m of 6)
+    sc = sa.with_values({"soil.cohesion": 20.0, "backfill.surcharge": 10.0})
     m.solve(s), nw.solve(base), solve_spiral_scalar(cs)
-    m.solve(sa), co.solve(sa), solve_spiral_active_scalar(csa)
+    m.solve(sa), co.solve(sa), solve_spiral_active_scalar(csa), m.solve(sc)
     # interleaved, so that machine noise hits all alike; batches of `per` calls short
     # enough (~ms) to fit in one time slice of a shared machine: the best batch is the
     # cost, and the CPU time of the best batch is printed beside it
@@ -667,9 +669,11 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
             "la": lambda: [m.solve(sa) for _ in range(per)],
             "ka": lambda: [solve_spiral_active_scalar(csa) for _ in range(per)],
             "co": lambda: [co.solve(sa) for _ in range(per)],
+            "lc": lambda: [m.solve(sc) for _ in range(max(per // 10, 1))],
         },
         rounds=7,
     )
+    tlc, clc = best["lc"] / max(per // 10, 1), CPU["lc"] / max(per // 10, 1)
     t1, t2, t3 = (best[k] / per for k in ("ls", "nw", "k"))
     c1, c3 = CPU["ls"] / per, CPU["k"] / per
     ta, tka, tco = (best[k] / per for k in ("la", "ka", "co"))
@@ -730,6 +734,14 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
     ca_cols["wall.friction_angle"] = dmin + rng.uniform(0, 1, n) * (phi - dmin)
     ca_cols["wall.batter"] = rng.uniform(*ACTIVE_DOMAIN["batter"], n)
     ca_cols["backfill.surcharge"] = rng.choice([0.0, 10.0, 50.0], n)
+    # c–φ rows on level ground, half of them with a tension crack, vectorised
+    nc = max(n // 100, 100)
+    cc_cols = {k: v[:nc].copy() for k, v in ca_cols.items()}
+    cc_cols["backfill.slope"] = np.zeros(nc)
+    cc_cols["wall.friction_angle"] = cc_cols["soil.friction_angle"] * rng.uniform(0, 1, nc)
+    cc_cols["soil.cohesion"] = rng.uniform(0.0, 20.0, nc)
+    tcc = best_of(lambda: m.solve_many(cc_cols, mode="active"), repeat=2)
+    ncrack = int(np.sum(m.solve_many(cc_cols, mode="active")["tension_crack_depth"] > 0))
     m.solve_many({k: v[:1000] for k, v in ca_cols.items()}, mode="active")  # warm-up
     bm = interleaved(
         {"p": lambda: m.solve_many(cols, mode="passive"),
@@ -750,6 +762,11 @@ def bench_log_spiral(n: int, n_scalar: int, baseline: str | None = None) -> None
         f"kernel {tka / t3:.2f}; solve_many on {n:.0e} random scenes of the active domain "
         f"{n / tam:.2e} scenes/s (passive, interleaved: {n / tpm:.2e}); max rel. "
         f"difference from scalar solves on 200 rows {max(erra):.1e}"
+    )
+    print(
+        f"[6] log-spiral active c–φ: one solve with a tension crack {tlc * 1e3:.2f} ms (CPU "
+        f"{clc * 1e3:.2f} ms); solve_many on {nc} c–φ rows ({ncrack} with a crack) "
+        f"{nc / tcc:.3g} rows/s"
     )
     print(
         f"[6] log-spiral (load {load0:.1f} → {load1:.1f} on {os.cpu_count()} cores): one "

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 import earthpressure as ep
 from earthpressure.core.interfaces import ConstitutiveLaw, FailureMechanism
 from earthpressure.plugins.classical import AtRest, Coulomb, MohrCoulombLaw, Rankine
+from earthpressure.plugins.log_spiral import ACTIVE_DOMAIN, LogSpiral
 from earthpressure.plugins.narrow_wedge import NarrowWedge
 from earthpressure.plugins.softening import StrainSoftening
 from earthpressure.testing import strategies
@@ -194,6 +195,71 @@ class TestNarrowWedge(FailureMechanismContract):
             return Coulomb().solve(s.with_values({"backfill.width": None})).thrust
 
         return [ReferenceCase(wide, coulomb, 1e-12, "a very wide backfill is Coulomb's wedge")]
+
+
+class TestLogSpiralActive(FailureMechanismContract):
+    # the thrust of the scalar and the vectorised solves agrees to 1e-12 (1e-11 with a
+    # tension crack: tests/test_log_spiral_active.py), but the slip angle follows the
+    # argmax Θ*, which a stationarity test |dE/dΘ| <= 1e-12 E fixes only to ~1e-12 E/E″
+    # (1e-9 relative at φ = 5°, where the maximum is flat), and the crack depth, hence the
+    # application height, is a root found to 1e-12 of the wall below it: columns compared
+    # to 1e-7 here
+    vectorised_rtol = 1e-7
+
+    @pytest.fixture
+    def mechanism(self) -> FailureMechanism:
+        return LogSpiral()
+
+    @pytest.fixture
+    def valid_scenes(self) -> st.SearchStrategy[ep.Scene]:
+        # the active domain (docs/theory/log-spiral.md, "Active pressure"), no fixed wall
+        (plo, phi_), (alo, ahi), (blo, bhi) = (
+            ACTIVE_DOMAIN["friction_angle"],
+            ACTIVE_DOMAIN["batter"],
+            ACTIVE_DOMAIN["slope_over_phi"],
+        )
+
+        def domain(s: ep.Scene) -> bool:
+            p, d = s.soil.friction_angle, s.wall.friction_angle
+            a, b = s.wall.batter, s.backfill.slope
+            return (
+                plo <= p <= phi_ and alo <= a <= ahi and blo * p <= b <= bhi * p and d >= b
+                and (s.soil.cohesion == 0 or b == 0)
+            )  # fmt: skip
+
+        return st.one_of(
+            strategies.scenes(
+                ("active",), max_friction_angle=55.0, max_batter=10.0, max_slope=45.0,
+                cohesion=False, width=False, seismic=False,
+            ),
+            strategies.scenes(
+                ("active",), max_friction_angle=55.0, max_batter=10.0, max_slope=0.0,
+                width=False, seismic=False,
+            ),
+        ).filter(domain)  # fmt: skip
+
+    @pytest.fixture
+    def refused_scenes(self) -> list[tuple[ep.Scene, str]]:
+        return [
+            (scene("at-rest"), "at-rest"),
+            (scene(**{"wall.batter": 5.0}), "wall.batter"),
+            (scene(**{"backfill.slope": 10.0}), "δ >= backfill.slope"),
+            (scene(**{"soil.cohesion": 5.0, "backfill.slope": -5.0}), "level ground"),
+            (scene(**{"seismic.kh": 0.1}), "seismic"),
+        ]
+
+    @pytest.fixture
+    def reference_cases(self) -> list[ReferenceCase]:
+        ka, c = tan2(30.0, -1), 10.0
+        e = 0.5 * 19.0 * 36.0
+        # the tension crack at δ = 0: ½γH²Ka − 2cH√Ka + 2c²/γ (as Rankine's)
+        pa = e * ka - 2 * c * 6.0 * math.sqrt(ka) + 2 * c * c / 19.0
+        return [
+            ReferenceCase(scene(), e * ka, 1e-13, "δ = α = β = 0: Rankine tan²(45° − φ/2)"),
+            ReferenceCase(
+                scene(**{"soil.cohesion": c}), pa, 1e-12, "c–φ, δ = 0: Rankine's tension crack"
+            ),
+        ]
 
 
 class TestArching(FailureMechanismContract):

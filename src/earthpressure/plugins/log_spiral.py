@@ -1314,9 +1314,7 @@ class LogSpiral(FailureMechanism):
             "friction_angle": np.broadcast_to(c["soil.friction_angle"], np.shape(thrust)).astype(
                 np.float64
             ),
-            "application_height": np.where(
-                thrust > 0, (eg * (H - sol.crack) / 3 + eq * (H - sol.crack) / 2) / thrust, 0.0
-            )
+            "application_height": _lever(eg, eq, thrust, H - sol.crack)
             if mode == "active"
             else (eg * H / 3 + eq * H / 2) / thrust,
             "spiral_angle": sol.theta / _RAD,
@@ -1327,6 +1325,12 @@ class LogSpiral(FailureMechanism):
         if mode == "active":  # as solve()'s details (0: no crack)
             out["tension_crack_depth"] = np.asarray(sol.crack, dtype=np.float64)
         return out
+
+
+def _lever(eg: Any, eq: Any, e: Any, h: Any) -> Any:
+    """Height above the heel of E_γ at h/3 and E_q at h/2 (0 where E = 0: cracked)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(e > 0, (eg * h / 3 + eq * h / 2) / e, 0.0)
 
 
 def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
