@@ -431,3 +431,16 @@ def test_tension_crack_vector_equals_scalar():
         assert float(v.thrust[i]) == pytest.approx(s.thrust, rel=1e-11, abs=1e-12)
         assert float(v.crack[i]) == pytest.approx(s.crack, rel=1e-9, abs=1e-12)
     assert np.any(v.crack > 0) and np.any(v.crack == H) and np.any(v.crack == 0)
+
+
+def test_auto_takes_it_for_rough_walls_in_c_phi_soil_only():
+    """The cheapest exact mechanism: Coulomb without cohesion, Rankine at δ = 0, and for
+    c–φ soil against a rough wall the log-spiral, the only one exact there (Rankine
+    ignores δ)."""
+    rough = _scene(d=20.0, q=10.0, c=5.0)
+    name, why = ep.choose_mechanism(rough)
+    assert name == "log-spiral" and "exact" in why
+    assert ep.solve(rough).thrust == pytest.approx(89.5106, rel=1e-5)
+    assert ep.solve(rough, "rankine").thrust == pytest.approx(99.8291, rel=1e-5)
+    assert ep.choose_mechanism(_scene(d=20.0, q=10.0))[0] == "coulomb"
+    assert ep.choose_mechanism(_scene(d=0.0, q=10.0, c=5.0))[0] == "rankine"
