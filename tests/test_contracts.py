@@ -199,11 +199,14 @@ class TestNarrowWedge(FailureMechanismContract):
 
 class TestLogSpiralActive(FailureMechanismContract):
     # the thrust of the scalar and the vectorised solves agrees to 1e-12 (1e-11 with a
-    # tension crack: tests/test_log_spiral_active.py), but the slip angle follows the
-    # argmax Θ*, which a stationarity test |dE/dΘ| <= 1e-12 E fixes only to ~1e-12 E/E″
-    # (1e-9 relative at φ = 5°, where the maximum is flat), and the crack depth, hence the
-    # application height, is a root found to 1e-12 of the wall below it: columns compared
-    # to 1e-7 here
+    # tension crack: tests/test_log_spiral_active.py); the slip angle follows the argmax
+    # Θ*, which both take at the end of the final bracket nearer the root of dE/dΘ (to
+    # ~1e-12 on flat maxima), but next to the plane limit (δ = 0 with |α| ~ 1e-7° or
+    # |β| ~ 5e-8°, φ = 5–7°) dE/dΘ at Θ = 0 is of the order of its rounding, and the two
+    # solves' Θ* (~1e-8 rad) differ by their rounding: slip angles 2.4e-9 and 1.2e-8
+    # apart, relative, the largest found on 24 hypothesis seeds; the crack depth, hence
+    # the application height, is a root found to 1e-12 of the wall below it: columns
+    # compared to 1e-7 here
     vectorised_rtol = 1e-7
 
     @pytest.fixture

@@ -194,7 +194,10 @@ def test_vector_equals_scalar(sc, c):
     s = solve_spiral_active_scalar(_one(phi, d, a, b, q, c))
     v = solve_spiral_active({k: np.atleast_1d(x) for k, x in _one(phi, d, a, b, q, c).items()})
     assert float(v.thrust[0]) == pytest.approx(s.thrust, rel=1e-12)
-    assert float(v.theta[0]) == pytest.approx(s.theta, abs=1e-5)  # E is stationary in Θ
+    # Θ* of a flat maximum is ill-conditioned, but both solves take the bracket's end
+    # nearer the root of dE/dΘ: the same Θ* (it was 1e-5 apart when they took the end
+    # with the larger E, which on a flat maximum is rounding)
+    assert float(v.theta[0]) == pytest.approx(s.theta, rel=1e-9, abs=1e-11)
 
 
 def test_vector_equals_scalar_on_a_block_of_random_scenes():
@@ -209,11 +212,14 @@ def test_vector_equals_scalar_on_a_block_of_random_scenes():
     a = rng.uniform(-10, 0, n)
     q = rng.choice([0.0, 1.0, 5.0], n)
     c = np.where(b == 0, 0.25 * q * np.sqrt(K.rankine_ka(phi)) * rng.uniform(0, 1, n), 0.0)
+    d[:200] = rng.uniform(0, 0.05, 200) * phi[:200]  # nearly smooth walls: flat maxima
     v = solve_spiral_active(_cols(phi, d, a, b, q, c))
-    s = np.array(
-        [solve_spiral_active_scalar(_one(*x)).thrust for x in zip(phi, d, a, b, q, c, strict=True)]
-    )
-    np.testing.assert_allclose(v.thrust, s, rtol=1e-12)
+    one = [solve_spiral_active_scalar(_one(*x)) for x in zip(phi, d, a, b, q, c, strict=True)]
+    np.testing.assert_allclose(v.thrust, [s.thrust for s in one], rtol=1e-12)
+    # the same critical mechanism, not only the same thrust (the slip angles were 2.4e-6
+    # apart, relative, on such flat maxima)
+    np.testing.assert_allclose(v.theta, [s.theta for s in one], rtol=1e-9, atol=1e-11)
+    np.testing.assert_allclose(v.slip_angle, [s.slip_angle for s in one], rtol=1e-9)
 
 
 @settings(max_examples=100, deadline=None)

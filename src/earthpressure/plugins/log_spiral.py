@@ -1511,7 +1511,9 @@ def _solve_active_scalar(
             "log-spiral",
             f"the thrust still rises where the active family ends (Θ = {a / _RAD:.6g}°)",
         )
-    r, t = (ra, a) if ra[1] + ra[2] >= rb[1] + rb[2] else (rb, b)
+    # the end nearer the root of dE/dΘ (the smaller |dE/dΘ|; on a flat maximum the two
+    # ends' E differ by rounding only, so "the larger E" would pick either at random)
+    r, t = (ra, a) if Ga <= -Gb else (rb, b)
     if r0[1] + r0[2] > r[1] + r[2]:  # a secondary maximum below the plane limit
         r, t = r0, 0.0
     return _finish(K, r, t, nev)
@@ -1604,7 +1606,7 @@ def _solve_active_rows(
         fb = np.where(neg, ok, fb)
         side = np.where(pos, 1, np.where(neg, -1, side)).astype(np.int8)
     nan |= ~plane & ~fb  # the bracket closed on the edge of the admissible family
-    use_b = ~plane & fb & (egb + eqb > ega + eqa)
+    use_b = ~plane & fb & (-Gb < Ga)  # the end nearer the root (as the scalar solve)
     eg = np.where(use_b, egb, ega)
     eq = np.where(use_b, eqb, eqa)
     ell = np.where(use_b, lb, la)
