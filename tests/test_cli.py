@@ -281,7 +281,10 @@ def test_compare_with_cohesion_skips_coulomb(run, wall):
     assert d["skipped"] == [
         {
             "mechanism": "coulomb",
-            "reason": "treats cohesionless soil only (cohesion > 0); use rankine for c–φ soil",
+            "reason": (
+                "treats cohesionless soil only (cohesion > 0); use log-spiral (level "
+                "ground, wall friction) or rankine for c–φ soil"
+            ),
         }
     ]
 

@@ -87,7 +87,8 @@ class Coulomb(FailureMechanism):
             return Applicability.no(r)
         if scene.soil.cohesion > 0:
             return Applicability.no(
-                "treats cohesionless soil only (cohesion > 0); use rankine for c–φ soil"
+                "treats cohesionless soil only (cohesion > 0); use log-spiral (level ground, "
+                "wall friction) or rankine for c–φ soil"
             )
         phi, beta = scene.soil.friction_angle, scene.backfill.slope
         if scene.mode == "active" and beta >= phi:
