@@ -97,8 +97,8 @@ class Node:
             self.lmp = lammps.lammps(cmdargs=_CMDARGS)
         else:
             self.lmp = lammps.lammps(cmdargs=_CMDARGS, comm=comm)
-        #: rank-local copies of the arrays that a force re-evaluation must keep
-        self._kept: tuple[np.ndarray, ...] | None = None
+        #: IDs, forces and torques of the owned atoms that a force re-evaluation must keep
+        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
 
     # ------------------------------------------------------------------ basics
     def commands(self, lines: list[str]) -> None:
@@ -199,36 +199,56 @@ class Node:
                 a[: ids.shape[0]] = full[ids]
 
     # ------------------------------------------------------------------ running
-    def run(self, nsteps: int, sync: bool) -> None:
-        """``nsteps`` steps continuing the previous run exactly (``pre no``), after a
-        neighbour-list rebuild that keeps the forces (``sync``: see :meth:`resync`)."""
+    def run(
+        self,
+        nsteps: int,
+        sync: bool,
+        values: list[tuple[str, float]] | None = None,
+        nwalls: int = 0,
+    ) -> np.ndarray | None:
+        """``nsteps`` steps continuing the previous run exactly (``pre no``): first the
+        internal variables ``values`` (the walls' motion), if ``sync`` a neighbour-list
+        rebuild that keeps the forces (:meth:`resync`); after it, the sums of the first
+        ``nwalls`` walls (:meth:`wall_sums`): one call (one message to the workers) per
+        chunk of steps."""
+        if values:
+            self.set_internal(values)
         if sync:
             self.resync()
         self.lmp.command(f"run {int(nsteps)} pre no post no")
+        return self.wall_sums(nwalls) if nwalls else None
 
     def setup(self) -> None:
         """LAMMPS's setup: re-initialise, rebuild the lists, evaluate the forces."""
         self.lmp.command("run 0 pre yes post no")
 
     def keep_forces(self) -> None:
-        """Remember the forces and torques of the owned atoms (they migrate with the atoms
-        across ranks during a setup: kept by a ``store/state`` fix there)."""
-        if self.comm is None:
-            self._kept = (self._local("f").copy(), self._local("torque").copy())
-        else:
-            self.lmp.command("fix EPkeep all store/state 0 fx fy fz tqx tqy tqz")
+        """Remember the forces and torques of the owned atoms, with their IDs (a set-up
+        may move atoms to another rank: :meth:`restore_forces` finds them by ID)."""
+        nl = self.nlocal()
+        if nl == 0:
+            self._kept = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+            return
+        ids = np.asarray(self._atom("id")[:nl], dtype=np.int64).copy()
+        self._kept = (ids, self._local("f").copy(), self._local("torque").copy())
 
     def restore_forces(self) -> None:
-        """Put back what :meth:`keep_forces` kept."""
+        """Put back what :meth:`keep_forces` kept (on several ranks: every rank's kept
+        rows, by atom ID, onto the atoms it owns now)."""
+        assert self._kept is not None
+        ids, f, t = self._kept
+        self._kept = None
         nl = self.nlocal()
-        if self.comm is None:
-            assert self._kept is not None
-            f, t = self._kept
-            self._kept = None
-        else:
-            kp = self._local("fix:EPkeep")
-            f, t = kp[:, 0:3].copy(), kp[:, 3:6].copy()
-            self.lmp.command("unfix EPkeep")
+        if self.comm is not None:
+            parts = self.comm.allgather((ids, f, t))
+            ids = np.concatenate([p[0] for p in parts])
+            f = np.concatenate([p[1] for p in parts])
+            t = np.concatenate([p[2] for p in parts])
+            if nl:
+                slot = np.empty(int(ids.max()) + 1, dtype=np.int64)
+                slot[ids] = np.arange(ids.shape[0])
+                rows = slot[np.asarray(self._atom("id")[:nl], dtype=np.int64)]
+                f, t = f[rows], t[rows]
         if nl:
             self._atom("f")[:nl] = f
             self._atom("torque")[:nl] = t
@@ -238,8 +258,8 @@ class Node:
         last step computed, so that the trajectory continues exactly as without it.
 
         Done at the start of every chunk, so that a run restored from a checkpoint (whose
-        lists are built when it is restored) adds the contact forces in the same order as
-        the run that wrote it: bit-identical resume.
+        lists are built, and whose sliding springs are re-capped, by the set-up when it is
+        restored) continues as the run that wrote it: bit-identical resume.
         """
         self.keep_forces()
         self.setup()

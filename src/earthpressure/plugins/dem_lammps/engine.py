@@ -21,7 +21,13 @@ name (the mapping and its derivation: ``docs/dem-lammps.md``):
 Velocity Verlet and leapfrog: LAMMPS evaluates F(t + Δt) with v(t + Δt/2), as the
 leapfrog of the numba engine does with its stored velocity; each ``advance`` continues the
 previous one exactly (``run N pre no``) after a neighbour-list rebuild that keeps the last
-forces, so that chunks, checkpoints and restores do not change the trajectory.
+forces, so that chunks, checkpoints and restores do not change the trajectory. (That set-up
+is not only a rebuild: it evaluates the contacts once more without updating the springs,
+and a sliding spring, capped at μF_n in the last step, is rescaled by F_n/F_s where that cap
+is exceeded by round-off. A restored engine's set-up does the same, so every chunk boundary,
+a possible checkpoint, needs it; measured: a set-up right after an in-step rebuild changes
+the trajectory with μ = 0.5, not with μ = 100.) Each chunk is one call on the ranks: the
+walls' variables set since the last chunk, the set-up, the run and the wall sums.
 """
 
 from __future__ import annotations
@@ -118,6 +124,8 @@ class LammpsEngine(DEMEngine):
         self._cache: dict[str, tuple[int, Any]] = {}
         self._broken: str | None = None
         self._servo = (0.5, 0.002, 1.0)
+        #: wall variables set since the last run, sent with the next one
+        self._pending: dict[str, float] = {}
 
     # ================================================================== creation
     @classmethod
@@ -346,23 +354,32 @@ class LammpsEngine(DEMEngine):
             "thermo 0",
         ]
 
+    def _wall_values(self, b: int) -> dict[str, float]:
+        return {
+            f"EPw{b}x0": float(self._wx0[b, 0]),
+            f"EPw{b}y0": float(self._wx0[b, 1]),
+            f"EPw{b}vx": float(self._wv[b, 0]),
+            f"EPw{b}vy": float(self._wv[b, 1]),
+            f"EPw{b}s0": float(self._ws0[b]),
+        }
+
     def _set_wall_variables(self) -> None:
-        vals: list[tuple[str, float]] = []
         for b in range(len(self.walls)):
-            vals += [
-                (f"EPw{b}x0", self._wx0[b, 0]),
-                (f"EPw{b}y0", self._wx0[b, 1]),
-                (f"EPw{b}vx", self._wv[b, 0]),
-                (f"EPw{b}vy", self._wv[b, 1]),
-                (f"EPw{b}s0", float(self._ws0[b])),
-            ]
-        if vals:
-            self.s.call("set_internal", vals)
+            self._pending.update(self._wall_values(b))
+        self._flush()
+
+    def _flush(self) -> None:
+        """Send the wall variables set since the last run (before a set-up or a restart
+        file, which evaluate them; a run takes them with it)."""
+        if self._pending:
+            self.s.call("set_internal", list(self._pending.items()))
+            self._pending = {}
 
     # ================================================================== persistence
     def state(self) -> EngineState:
         """LAMMPS's restart file (its bytes) plus what the restart file does not hold: the
         last forces and torques, the walls' motion, the material and the clocks."""
+        self._flush()
         fd, path = tempfile.mkstemp(suffix=".restart", prefix="ep-lammps-")
         os.close(fd)
         try:
@@ -636,8 +653,12 @@ class LammpsEngine(DEMEngine):
             return
         with interrupts_deferred():
             self._version += 1
+            values = list(self._pending.items())
+            self._pending = {}
             try:
-                self.s.call("run", n, True)
+                w = self.s.call("run", n, True, values, len(self.walls))
+                if w is not None:  # the wall sums after the run, reduced in the same call
+                    self._cache["wall_sums"] = (self._version, w)
             except Exception as exc:  # LAMMPS stops on non-finite coordinates
                 self._broken = str(exc)
                 if "Non-numeric" not in str(exc) and "nan" not in str(exc).lower():
@@ -663,6 +684,7 @@ class LammpsEngine(DEMEngine):
         last step (or the set-up); nothing to do."""
 
     def _refresh(self, lines: list[str], values: dict[str, np.ndarray] | None = None) -> None:
+        self._flush()
         self._version += 1
         self.s.call("refresh", lines, values or {}, 0.5 * self._dt)
 
@@ -680,7 +702,7 @@ class LammpsEngine(DEMEngine):
         self._wx0[b] = (dx, dy)
         self._ws0[b] = self._step
         self._wv[b] = (float(velocity[0]), float(velocity[1]))
-        self._set_wall_variables()
+        self._pending.update(self._wall_values(b))  # sent with the next run
 
     def set_friction(self, mu: float | None = None, wall_mu: float | None = None) -> None:
         lines: list[str] = []

@@ -1,0 +1,274 @@
+"""Where a chunk of the LAMMPS back-end's biaxial experiment spends its time.
+
+Runs the biaxial experiment (generation, consolidation, shearing: what ``bench_dem.py``
+times) on the ``lammps`` back-end with rank 0's engine operations timed: each
+:class:`~earthpressure.plugins.dem_lammps._session.Session` call (broadcast to the workers,
+then made on rank 0, waiting for the workers at its collectives), and inside ``run`` the
+LAMMPS ``run N pre no post no`` command apart from the work around it. Python protocol
+time (servo, records, checks, measurement) is the wall time outside the engine calls.
+Prints, per phase, milliseconds per chunk (one ``run`` command) and shares of a chunk.
+
+With ``--baseline REV`` the same run is made, interleaved in each round, on the source of
+git revision REV (extracted to a temporary folder, put first on ``PYTHONPATH``, also for
+the spawned worker ranks): before/after figures from one invocation, at the same load.
+With ``--same-start`` (and ``--baseline``) both codes run the contract kit's 200-disk
+specimen and 2,000 servo steps from the same start, and the largest difference of the
+four walls' forces, relative to the largest, is printed every 200 steps.
+
+    python benchmarks/profile_lammps_chunks.py [--ranks 1 2] [--particles 2000]
+        [--strain 0.02] [--rounds 1] [--baseline main] [--same-start]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def profile(particles: int, strain: float, ranks: int) -> dict[str, Any]:
+    """One instrumented experiment; per phase: chunks, wall time, time per operation."""
+    import math
+
+    from earthpressure.dem import BiaxialSpec, start_run
+    from earthpressure.dem.experiments import biaxial
+    from earthpressure.plugins.dem_lammps import _session
+
+    acc: dict[str, dict[str, float]] = defaultdict(lambda: defaultdict(float))
+    phase = ["other"]
+    t_phase: dict[str, float] = defaultdict(float)
+
+    call0 = _session.Session.call
+
+    def call(self: Any, op: str, *args: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return call0(self, op, *args)
+        finally:
+            a = acc[phase[0]]
+            a["call:" + op] += time.perf_counter() - t0
+            a["n:" + op] += 1
+
+    _session.Session.call = call  # type: ignore[method-assign]
+
+    node = _session.Node
+    if hasattr(node, "resync"):
+        resync0 = node.resync
+
+        def resync(self: Any) -> None:
+            t0 = time.perf_counter()
+            resync0(self)
+            if self.root:
+                acc[phase[0]]["in run: neighbour rebuild (set-up)"] += time.perf_counter() - t0
+
+        node.resync = resync  # type: ignore[method-assign]
+
+    def wrap_lmp(self: Any) -> None:
+        """Time every LAMMPS ``run N pre no`` command of rank 0."""
+        lmp = self.lmp
+        cmd0 = lmp.command
+
+        def command(line: str) -> Any:
+            if not self.root or not line.startswith("run ") or "pre yes" in line:
+                return cmd0(line)
+            t0 = time.perf_counter()
+            try:
+                return cmd0(line)
+            finally:
+                a = acc[phase[0]]
+                a["in run: LAMMPS run command"] += time.perf_counter() - t0
+                a["n:run command"] += 1
+
+        lmp.command = command
+
+    init0 = node.__init__
+
+    def init(self: Any, *args: Any, **kw: Any) -> None:
+        init0(self, *args, **kw)
+        wrap_lmp(self)
+
+    node.__init__ = init  # type: ignore[method-assign]
+
+    run_cls = biaxial.BiaxialRun if hasattr(biaxial, "BiaxialRun") else None
+    if run_cls is None:  # the experiment class, whatever its name
+        from earthpressure.dem.experiments.base import ExperimentRun
+
+        run_cls = next(
+            v
+            for v in vars(biaxial).values()
+            if isinstance(v, type) and issubclass(v, ExperimentRun) and v is not ExperimentRun
+        )
+
+    def timed(name: str, label: str) -> None:
+        f0 = getattr(run_cls, name)
+
+        def f(self: Any, *a: Any, **k: Any) -> Any:
+            old = phase[0]
+            phase[0] = label
+            t0 = time.perf_counter()
+            try:
+                return f0(self, *a, **k)
+            finally:
+                t_phase[label] += time.perf_counter() - t0
+                phase[0] = old
+
+        setattr(run_cls, name, f)
+
+    timed("_specimen", "generation")
+    timed("_consolidation", "consolidation")
+    timed("_shear", "shearing")
+
+    f = math.sqrt(particles / 9726)
+    spec = BiaxialSpec(particles=particles, width=2.5 * f, height=4.0 * f, axial_strain=strain,
+                       seed=1)  # fmt: skip
+    options = {"ranks": ranks} if ranks > 1 else {}
+    t0 = time.perf_counter()
+    _, s = start_run(spec, backend="lammps", options=options)
+    total = time.perf_counter() - t0
+    return {
+        "phases": {k: dict(v) for k, v in acc.items()},
+        "phase_time": dict(t_phase),
+        "total": total,
+        "steps": int(s["steps"]),
+        "pss": float(s["particle_steps_per_second"]),
+        "phi_p": float(s["peak_friction_angle"]),
+        "particles": particles,
+        "ranks": ranks,
+    }
+
+
+def same_start(ranks: int) -> dict[str, Any]:
+    """Wall forces every 200 steps of the contract specimen under the servo (50 kPa)."""
+    from earthpressure.plugins.dem_lammps.backend import LammpsDEMBackend
+    from earthpressure.testing.contracts import DEMEngineContract
+
+    class Ranks(LammpsDEMBackend):
+        def create_engine(self, setup: Any, **o: Any) -> Any:
+            return super().create_engine(setup, ranks=ranks)
+
+    eng, _, servo = DEMEngineContract().small_specimen(Ranks())
+    rows = []
+    for _ in range(10):
+        servo.advance(200)
+        rows.append([eng.step] + [float(v) for w in eng.walls for v in eng.wall_force(w.name)])
+    return {"rows": rows}
+
+
+def table(r: dict[str, Any], label: str) -> None:
+    print(f"\n--- {label}: {r['ranks']} rank(s), {r['particles']} disks, {r['steps']} steps, "
+          f"{r['total']:.1f} s, {r['pss']:.3e} particle-steps/s, "
+          f"phi_p {r['phi_p']:.6f}")  # fmt: skip
+    for ph in ("generation", "consolidation", "shearing"):
+        a = r["phases"].get(ph)
+        if not a:
+            continue
+        chunks = a.get("n:run command", 0.0)
+        wall = r["phase_time"][ph]
+        if not chunks:
+            continue
+        engine = sum(v for k, v in a.items() if k.startswith("call:"))
+        print(f"  {ph}: {int(chunks)} chunks, {wall / chunks * 1e3:.3f} ms per chunk")
+        rows = sorted(((k, v) for k, v in a.items() if not k.startswith("n:")),
+                      key=lambda kv: -kv[1])  # fmt: skip
+        for k, v in rows:
+            n = a.get("n:" + k[5:], 0) if k.startswith("call:") else 0
+            extra = f" ({n / chunks:.2f} calls per chunk)" if n else ""
+            print(f"    {k:<40} {v / chunks * 1e3:8.3f} ms  {v / wall:6.1%}{extra}")
+        py = wall - engine
+        print(f"    {'Python outside engine calls':<40} {py / chunks * 1e3:8.3f} ms  "
+              f"{py / wall:6.1%}")  # fmt: skip
+
+
+def child(args: argparse.Namespace, ranks: int, src: Path | None) -> dict[str, Any]:
+    env = dict(os.environ)
+    if src is not None:
+        env["PYTHONPATH"] = str(src) + os.pathsep + env.get("PYTHONPATH", "")
+    env.setdefault("NUMBA_NUM_THREADS", "1")
+    env.setdefault("OMP_NUM_THREADS", "1")
+    cmd = [sys.executable, __file__, "--child", "--ranks", str(ranks), "--particles",
+           str(args.particles), "--strain", str(args.strain)]  # fmt: skip
+    if args.same_start:
+        cmd.append("--same-start")
+    out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=False)
+    if out.returncode != 0:
+        raise SystemExit(f"profile run failed: {out.stderr[-2000:]}")
+    res: dict[str, Any] = json.loads(out.stdout.strip().splitlines()[-1])
+    if src is not None and not res["module"].startswith(str(src)):
+        raise SystemExit(f"baseline run imported {res['module']}, not {src}")
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--particles", type=int, default=2000)
+    ap.add_argument("--strain", type=float, default=0.02)
+    ap.add_argument("--rounds", type=int, default=1)
+    ap.add_argument("--baseline", default=None, help="a git revision timed beside this code")
+    ap.add_argument("--same-start", action="store_true",
+                    help="compare the wall forces of this code and --baseline")  # fmt: skip
+    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        import earthpressure
+
+        if args.same_start:
+            res = same_start(args.ranks[0])
+        else:
+            res = profile(args.particles, args.strain, args.ranks[0])
+        res["module"] = earthpressure.__file__
+        print(json.dumps(res))
+        return
+    sys.stdout.reconfigure(line_buffering=True)  # type: ignore[attr-defined]
+    print(f"load average {os.getloadavg()[0]:.2f} at the start")
+    with tempfile.TemporaryDirectory() as tmp:
+        src = None
+        if args.baseline:
+            arch = subprocess.run(["git", "-C", str(ROOT), "archive", args.baseline, "src"],
+                                  capture_output=True, check=True).stdout  # fmt: skip
+            subprocess.run(["tar", "-x", "-C", tmp], input=arch, check=True)
+            src = Path(tmp) / "src"
+        ratios: dict[str, list[float]] = defaultdict(list)
+        if args.same_start:
+            if src is None:
+                raise SystemExit("--same-start needs --baseline REV")
+            import numpy as np
+
+            for ranks in args.ranks:
+                a = np.array(child(args, ranks, None)["rows"])
+                b = np.array(child(args, ranks, src)["rows"])
+                scale = np.abs(b[:, 1:]).max(axis=1)
+                diff = np.abs(a[:, 1:] - b[:, 1:]).max(axis=1) / scale
+                print(f"{ranks} rank(s), same start, this code against {args.baseline}: "
+                      "largest wall-force difference / largest wall force")  # fmt: skip
+                for step, d in zip(a[:, 0], diff, strict=True):
+                    print(f"  step {int(step):6d}: {d:.3e}")
+            return
+        for k in range(args.rounds):
+            for ranks in args.ranks:
+                runs = [("this code", None)] + ([(args.baseline, src)] if src else [])
+                got = {}
+                for label, path in runs:
+                    r = child(args, ranks, path)
+                    got[label] = r
+                    table(r, f"round {k + 1}, {label}")
+                    print(f"    load average {os.getloadavg()[0]:.2f}")
+                if src:
+                    ratios[f"{ranks} rank(s): this code / {args.baseline}"].append(
+                        got["this code"]["pss"] / got[args.baseline]["pss"]
+                    )
+        for k, v in ratios.items():
+            print(f"speed {k}: " + ", ".join(f"{x:.2f}" for x in v))
+
+
+if __name__ == "__main__":
+    main()
