@@ -11,9 +11,10 @@ Prints, per phase, milliseconds per chunk (one ``run`` command) and shares of a 
 With ``--baseline REV`` the same run is made, interleaved in each round, on the source of
 git revision REV (extracted to a temporary folder, put first on ``PYTHONPATH``, also for
 the spawned worker ranks): before/after figures from one invocation, at the same load.
-With ``--same-start`` (and ``--baseline``) both codes run the contract kit's 200-disk
-specimen and 2,000 servo steps from the same start, and the largest difference of the
-four walls' forces, relative to the largest, is printed every 200 steps.
+With ``--same-start`` (and ``--baseline``) both codes run 2,000 steps from the same
+initial state (the cross-check's 200 disks, platens moving, side walls on the servo), and
+the largest difference of the four walls' forces, relative to the largest, is printed
+every 100 steps.
 
     python benchmarks/profile_lammps_chunks.py [--ranks 1 2] [--particles 2000]
         [--strain 0.02] [--rounds 1] [--baseline main] [--same-start]
@@ -64,11 +65,12 @@ def profile(particles: int, strain: float, ranks: int) -> dict[str, Any]:
     if hasattr(node, "resync"):
         resync0 = node.resync
 
-        def resync(self: Any) -> None:
+        def resync(self: Any, *a: Any) -> None:
             t0 = time.perf_counter()
-            resync0(self)
+            resync0(self, *a)
             if self.root:
                 acc[phase[0]]["in run: neighbour rebuild (set-up)"] += time.perf_counter() - t0
+                acc[phase[0]]["n:set-up before a run"] += 1
 
         node.resync = resync  # type: ignore[method-assign]
 
@@ -147,19 +149,29 @@ def profile(particles: int, strain: float, ranks: int) -> dict[str, Any]:
 
 
 def same_start(ranks: int) -> dict[str, Any]:
-    """Wall forces every 200 steps of the contract specimen under the servo (50 kPa)."""
-    from earthpressure.plugins.dem_lammps.backend import LammpsDEMBackend
-    from earthpressure.testing.contracts import DEMEngineContract
+    """Wall forces every 100 steps from the cross-check's initial state (200 disks at
+    rest, made by the numba engine: the same bits for both codes): the platens move at
+    ±1 mm/s, the side walls are servo-controlled to 100 kPa from Python every 10 steps."""
+    from earthpressure.dem.engine import EngineSetup
+    from earthpressure.dem.protocols.servo import Servo
+    from earthpressure.plugins.dem_lammps.engine import LammpsEngine
+    from earthpressure.testing.cross_check import MAT, frictionless_packing
 
-    class Ranks(LammpsDEMBackend):
-        def create_engine(self, setup: Any, **o: Any) -> Any:
-            return super().create_engine(setup, ranks=ranks)
-
-    eng, _, servo = DEMEngineContract().small_specimen(Ranks())
+    x, r, walls, dt = frictionless_packing()
+    setup = EngineSetup(x=x, radius=r, material=MAT, walls=walls, dt=dt,
+                        skin=0.25 * float(r.mean()))  # fmt: skip
+    eng = LammpsEngine.create(setup, ranks=ranks)
+    eng.advance(10)
+    servo = Servo(eng, gain=0.5, integral=0.002)
+    servo.move("bottom", (0.0, 0.001))
+    servo.move("top", (0.0, -0.001))
+    for w in ("left", "right"):
+        servo.hold(w, 100e3)
     rows = []
-    for _ in range(10):
-        servo.advance(200)
+    for _ in range(20):
+        servo.advance(100)
         rows.append([eng.step] + [float(v) for w in eng.walls for v in eng.wall_force(w.name)])
+    eng.close()
     return {"rows": rows}
 
 
@@ -176,7 +188,9 @@ def table(r: dict[str, Any], label: str) -> None:
         if not chunks:
             continue
         engine = sum(v for k, v in a.items() if k.startswith("call:"))
-        print(f"  {ph}: {int(chunks)} chunks, {wall / chunks * 1e3:.3f} ms per chunk")
+        nset = int(a.get("n:set-up before a run", 0))
+        print(f"  {ph}: {int(chunks)} chunks ({nset} with a set-up before the run), "
+              f"{wall / chunks * 1e3:.3f} ms per chunk")  # fmt: skip
         rows = sorted(((k, v) for k, v in a.items() if not k.startswith("n:")),
                       key=lambda kv: -kv[1])  # fmt: skip
         for k, v in rows:

@@ -158,6 +158,65 @@ def test_contact_law_of_one_pair_is_the_numba_one():
     assert math.isfinite(float(v.sum()))
 
 
+# ---------------------------------------------------------------- chunks and restores
+def _sheared_packing(ranks: int = 1):
+    """The cross-check's 200 disks (at rest, frictionless-made), friction on, the platens
+    moving at ±5 mm/s: sliding springs at the walls and between disks."""
+    from earthpressure.plugins.dem_lammps.engine import LammpsEngine
+    from earthpressure.testing.cross_check import MAT, frictionless_packing
+
+    x, r, walls, dt = frictionless_packing()
+    e = LammpsEngine.create(EngineSetup(x=x, radius=r, material=MAT, walls=walls, dt=dt,
+                                        skin=0.25 * float(r.mean())), ranks=ranks)  # fmt: skip
+    e.advance(2)
+    e.set_wall_velocity("bottom", (0.0, 0.005))
+    e.set_wall_velocity("top", (0.0, -0.005))
+    return e
+
+
+def test_chunks_of_the_rebuild_period_do_not_change_the_trajectory():
+    """The lists are rebuilt inside every step that is a multiple of REBUILD_EVERY, so
+    chunks that end there need no set-up: 30 chunks of 10 steps are 300 steps in one
+    run, bit for bit (a set-up per chunk re-caps the sliding springs: round-off)."""
+    from earthpressure.plugins.dem_lammps.engine import REBUILD_EVERY
+
+    assert REBUILD_EVERY == 10
+    a, b = _sheared_packing(), _sheared_packing()
+    a.advance(8)  # to step 10
+    b.advance(8)
+    a.advance(300)
+    for _ in range(30):
+        b.advance(10)
+    assert np.array_equal(a.positions(), b.positions())
+    assert np.array_equal(a.velocities(), b.velocities())
+    for w in a.walls:
+        assert np.array_equal(a.wall_force(w.name), b.wall_force(w.name))
+
+
+@pytest.mark.parametrize("first", [100, 103])
+def test_restore_between_rebuilds_is_bit_identical(first):
+    """A checkpoint at a step that is not a multiple of REBUILD_EVERY (103) as at one that
+    is (100): the restored engine reports what the writer reports (contacts, net forces,
+    wall forces) and both continue as the engine that never wrote one."""
+    from earthpressure.plugins.dem_lammps.engine import LammpsEngine
+
+    ref, a = _sheared_packing(), _sheared_packing()
+    ref.advance(first)
+    a.advance(first)
+    b = LammpsEngine.restore(a.state())
+    assert b.unbalanced_ratio() == a.unbalanced_ratio()
+    assert np.array_equal(b.contacts().wall_force, a.contacts().wall_force)
+    for w in a.walls:
+        assert np.array_equal(b.wall_force(w.name), a.wall_force(w.name))
+    for e in (ref, a, b):
+        for _ in range(20):
+            e.advance(10)
+    for e in (a, b):
+        assert np.array_equal(e.positions(), ref.positions())
+        assert np.array_equal(e.angular_velocities(), ref.angular_velocities())
+        assert e.unbalanced_ratio() == ref.unbalanced_ratio()
+
+
 # ---------------------------------------------------------------- MPI ranks
 def test_two_ranks_agree_with_one_to_round_off():
     """LAMMPS guarantees the same trajectory on any number of ranks up to round-off (the

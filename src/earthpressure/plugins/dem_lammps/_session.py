@@ -97,8 +97,8 @@ class Node:
             self.lmp = lammps.lammps(cmdargs=_CMDARGS)
         else:
             self.lmp = lammps.lammps(cmdargs=_CMDARGS, comm=comm)
-        #: IDs, forces and torques of the owned atoms that a force re-evaluation must keep
-        self._kept: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        #: names, IDs and rows of the owned atoms' arrays that a set-up must not change
+        self._kept: tuple[list[str], np.ndarray | None, list[np.ndarray]] | None = None
 
     # ------------------------------------------------------------------ basics
     def commands(self, lines: list[str]) -> None:
@@ -190,7 +190,10 @@ class Node:
         if ids.size == 0:
             return
         for name, full in values.items():
-            a = self._atom(name)
+            if name.startswith("fix:"):
+                a = np.asarray(self.lmp.numpy.extract_fix(name[4:], _STYLE_ATOM, _TYPE_ARRAY))
+            else:
+                a = self._atom(name)
             if a.ndim == 2 and full.ndim == 2:
                 a[: ids.shape[0], : full.shape[1]] = full[ids]
             elif a.ndim == 2:
@@ -202,19 +205,19 @@ class Node:
     def run(
         self,
         nsteps: int,
-        sync: bool,
+        sync: tuple[list[str], list[str], list[str]] | None = None,
         values: list[tuple[str, float]] | None = None,
         nwalls: int = 0,
     ) -> np.ndarray | None:
         """``nsteps`` steps continuing the previous run exactly (``pre no``): first the
-        internal variables ``values`` (the walls' motion), if ``sync`` a neighbour-list
-        rebuild that keeps the forces (:meth:`resync`); after it, the sums of the first
-        ``nwalls`` walls (:meth:`wall_sums`): one call (one message to the workers) per
-        chunk of steps."""
+        internal variables ``values`` (the walls' motion), then, if ``sync`` is given, a
+        neighbour-list rebuild that changes nothing else (:meth:`resync` with its three
+        arguments); after it, the sums of the first ``nwalls`` walls (:meth:`wall_sums`):
+        one call (one message to the workers) per chunk of steps."""
         if values:
             self.set_internal(values)
-        if sync:
-            self.resync()
+        if sync is not None:
+            self.resync(*sync)
         self.lmp.command(f"run {int(nsteps)} pre no post no")
         return self.wall_sums(nwalls) if nwalls else None
 
@@ -222,48 +225,66 @@ class Node:
         """LAMMPS's setup: re-initialise, rebuild the lists, evaluate the forces."""
         self.lmp.command("run 0 pre yes post no")
 
-    def keep_forces(self) -> None:
-        """Remember the forces and torques of the owned atoms, with their IDs (a set-up
-        may move atoms to another rank: :meth:`restore_forces` finds them by ID)."""
+    def keep(self, names: list[str]) -> None:
+        """Remember the per-atom arrays ``names`` (``f``, ``torque``, ``fix:ID``) of the
+        owned atoms, with their IDs (a set-up may move atoms to another rank:
+        :meth:`put_back` finds them by ID)."""
         nl = self.nlocal()
-        if nl == 0:
-            self._kept = (np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
-            return
-        ids = np.asarray(self._atom("id")[:nl], dtype=np.int64).copy()
-        self._kept = (ids, self._local("f").copy(), self._local("torque").copy())
+        ids = np.asarray(self._atom("id")[:nl], dtype=np.int64).copy() if nl else None
+        rows = [np.array(self._local(k)).reshape(nl, -1) for k in names] if nl else []
+        self._kept = (names, ids, rows)
 
-    def restore_forces(self) -> None:
-        """Put back what :meth:`keep_forces` kept (on several ranks: every rank's kept
-        rows, by atom ID, onto the atoms it owns now)."""
+    def put_back(self) -> None:
+        """Write back what :meth:`keep` kept (on several ranks: every rank's kept rows,
+        by atom ID, onto the atoms it owns now)."""
         assert self._kept is not None
-        ids, f, t = self._kept
+        names, ids, rows = self._kept
         self._kept = None
         nl = self.nlocal()
         if self.comm is not None:
-            parts = self.comm.allgather((ids, f, t))
+            parts = [p for p in self.comm.allgather((ids, rows)) if p[0] is not None]
+            if not nl or not parts:
+                return
             ids = np.concatenate([p[0] for p in parts])
-            f = np.concatenate([p[1] for p in parts])
-            t = np.concatenate([p[2] for p in parts])
-            if nl:
-                slot = np.empty(int(ids.max()) + 1, dtype=np.int64)
-                slot[ids] = np.arange(ids.shape[0])
-                rows = slot[np.asarray(self._atom("id")[:nl], dtype=np.int64)]
-                f, t = f[rows], t[rows]
-        if nl:
-            self._atom("f")[:nl] = f
-            self._atom("torque")[:nl] = t
+            rows = [np.concatenate([p[1][k] for p in parts]) for k in range(len(names))]
+            slot = np.empty(int(ids.max()) + 1, dtype=np.int64)
+            slot[ids] = np.arange(ids.shape[0])
+            at = slot[np.asarray(self._atom("id")[:nl], dtype=np.int64)]
+            rows = [r[at] for r in rows]
+        if not nl:
+            return
+        for name, r in zip(names, rows, strict=True):
+            if name.startswith("fix:"):
+                a = np.asarray(self.lmp.numpy.extract_fix(name[4:], _STYLE_ATOM, _TYPE_ARRAY))
+            else:
+                a = self._atom(name)
+            a[:nl] = r.reshape(a[:nl].shape)
 
-    def resync(self) -> None:
-        """Rebuild the neighbour lists (LAMMPS's setup) and put back the forces that the
-        last step computed, so that the trajectory continues exactly as without it.
-
-        Done at the start of every chunk, so that a run restored from a checkpoint (whose
-        lists are built, and whose sliding springs are re-capped, by the set-up when it is
-        restored) continues as the run that wrote it: bit-identical resume.
-        """
-        self.keep_forces()
+    def quiet_setup(self, before: list[str], after: list[str]) -> None:
+        """LAMMPS's set-up (lists rebuilt from the present positions) that leaves the
+        springs as they are: a set-up evaluates the contacts without updating their
+        springs but re-caps a sliding one (F_s rescaled to μF_n where the last step's cap
+        is exceeded by round-off). ``before``: the pair style with a friction no spring
+        reaches and the walls' group emptied (their fixes skip the atoms, keeping their
+        springs); ``after``: the pair style and the group back."""
+        self.lmp.commands_list(before)
         self.setup()
-        self.restore_forces()
+        self.lmp.commands_list(after)
+
+    def resync(self, keep: list[str], before: list[str], after: list[str]) -> None:
+        """Rebuild the neighbour lists from the present positions, changing nothing else:
+        a :meth:`quiet_setup` with the per-atom arrays ``keep`` (the last step's forces and
+        torques, the fixes' last values) put back after it, so that the trajectory
+        continues exactly as without it.
+
+        Done at the start of a chunk whose lists were not built from its first step's
+        positions (see the engine's ``REBUILD_EVERY``): at every chunk boundary, a
+        possible checkpoint, the state is then the one a restore of it gives (whose lists
+        are built by its set-up): bit-identical resume.
+        """
+        self.keep(keep)
+        self.quiet_setup(before, after)
+        self.put_back()
 
     def half_step_back(self, dtf: float) -> None:
         """v ← v − (Δt/2)·F/m, ω ← ω − (Δt/2)·T/I: the velocities of the last half step

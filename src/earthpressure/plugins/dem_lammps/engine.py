@@ -20,14 +20,19 @@ name (the mapping and its derivation: ``docs/dem-lammps.md``):
 
 Velocity Verlet and leapfrog: LAMMPS evaluates F(t + Δt) with v(t + Δt/2), as the
 leapfrog of the numba engine does with its stored velocity; each ``advance`` continues the
-previous one exactly (``run N pre no``) after a neighbour-list rebuild that keeps the last
-forces, so that chunks, checkpoints and restores do not change the trajectory. (That set-up
-is not only a rebuild: it evaluates the contacts once more without updating the springs,
-and a sliding spring, capped at μF_n in the last step, is rescaled by F_n/F_s where that cap
-is exceeded by round-off. A restored engine's set-up does the same, so every chunk boundary,
-a possible checkpoint, needs it; measured: a set-up right after an in-step rebuild changes
-the trajectory with μ = 0.5, not with μ = 100.) Each chunk is one call on the ranks: the
-walls' variables set since the last chunk, the set-up, the run and the wall sums.
+previous one exactly (``run N pre no``), so that chunks, checkpoints and restores do not
+change the trajectory. A restored engine's set-up builds the neighbour lists from the
+positions of its step; so, at every chunk boundary (a possible checkpoint), the running
+engine's lists are built from that step's positions too: LAMMPS rebuilds them inside every
+step that is a multiple of :data:`REBUILD_EVERY` (``fix balance`` with a threshold never
+reached: a forced rebuild, no re-balancing), and a chunk that starts at another step begins
+with a set-up that rebuilds them and changes nothing else (``_session.Node.resync``). A
+set-up also re-caps the sliding springs (F_s rescaled to μF_n where the last step's cap is
+exceeded by round-off; measured: it changes the trajectory at μ = 0.5, not at μ = 100):
+that of a restore or a resync runs with a friction no spring reaches and with the walls'
+fixes skipping every atom, and the forces and the fixes' per-atom values are put back. Each
+chunk is one call on the ranks: the walls' variables set since the last chunk, the rebuild
+if any, the run and the wall sums.
 """
 
 from __future__ import annotations
@@ -63,6 +68,13 @@ CAPABILITIES = frozenset({"local-damping", "set-radii", "wall-moment", "restart"
 _DEPTH = 10.0
 
 _I64 = np.int64
+
+#: LAMMPS rebuilds the neighbour lists inside every step that is a multiple of this (the
+#: servo's chunk): a chunk starting there needs no set-up before it
+REBUILD_EVERY = 10
+#: the friction of the pair style during a set-up that must not re-cap springs (the
+#: largest gran/hooke/history accepts; a spring reaches at most μ ≤ 1e4 times F_n)
+_FREE_MU = 1e4
 
 
 def check_material(material: ContactMaterial) -> None:
@@ -126,6 +138,8 @@ class LammpsEngine(DEMEngine):
         self._servo = (0.5, 0.002, 1.0)
         #: wall variables set since the last run, sent with the next one
         self._pending: dict[str, float] = {}
+        #: the lists must be rebuilt before the next run (write_restart re-distributes)
+        self._resync = False
 
     # ================================================================== creation
     @classmethod
@@ -254,6 +268,9 @@ class LammpsEngine(DEMEngine):
         g = math.hypot(gx, gy)
         if g > 0:
             lines.append(f"fix EPgrav all gravity {_fmt(g)} vector {_fmt(gx)} {_fmt(gy)} 0.0")
+        # a neighbour-list rebuild inside every step that is a multiple of REBUILD_EVERY
+        # (the fix forces one there; its threshold, max/mean atoms per rank, is never met)
+        lines.append(f"fix EPnb all balance {REBUILD_EVERY} 1e30 shift xy 1 1.1")
         return lines
 
     def _wall_region(self, b: int, w: WallSpec) -> str:
@@ -290,12 +307,13 @@ class LammpsEngine(DEMEngine):
 
     def _wall_fix(self, b: int, w: WallSpec, mu: float) -> str:
         return (
-            f"fix EPwf{b} all wall/gran/region granular hooke {_fmt(w.kn)} 0.0 "
+            f"fix EPwf{b} EPwall wall/gran/region granular hooke {_fmt(w.kn)} 0.0 "
             f"tangential linear_history {_fmt(w.ks)} 0.0 {_fmt(mu)} region EPw{b} contacts"
         )
 
     def _wall_commands(self) -> list[str]:
-        lines: list[str] = []
+        # the walls act on the group EPwall (every disk), emptied during a quiet set-up
+        lines: list[str] = ["group EPwall type 1"] if self.walls else []
         for b, w in enumerate(self.walls):
             lines += [
                 f"variable EPw{b}x0 internal 0.0",
@@ -354,6 +372,22 @@ class LammpsEngine(DEMEngine):
             "thermo 0",
         ]
 
+    def _kept_arrays(self) -> list[str]:
+        """The per-atom arrays a rebuild must not change: the last step's forces and
+        torques, the undamped net force, the walls' contact arrays."""
+        return ["f", "torque", "fix:EPsf", *(f"fix:EPwf{b}" for b in range(len(self.walls)))]
+
+    def _quiet(self) -> tuple[list[str], list[str]]:
+        """The commands around a set-up that must leave the springs as they are (see
+        ``_session.Node.quiet_setup``)."""
+        m = self._mat
+        free = f"pair_style gran/hooke/history {_fmt(m.kn)} {_fmt(m.ks)} 0.0 0.0 {_fmt(_FREE_MU)} 0"
+        before, after = [free], [self._pair_style()]
+        if self.walls:
+            before.append("group EPwall clear")
+            after.append("group EPwall type 1")
+        return before, after
+
     def _wall_values(self, b: int) -> dict[str, float]:
         return {
             f"EPw{b}x0": float(self._wx0[b, 0]),
@@ -388,11 +422,14 @@ class LammpsEngine(DEMEngine):
                 blob = np.frombuffer(fh.read(), dtype=np.uint8).copy()
         finally:
             os.unlink(path)
-        g = self._gather(("f", "torque"))
+        self._resync = True  # write_restart re-distributed the atoms (and re-initialised)
+        kept = tuple(self._kept_arrays())
+        g = self._gather(kept)
         arrays = {
             "restart": blob,
             "f": g["f"][:, :2].copy(),
             "torque": g["torque"][:, 2].copy(),
+            **{"kept:" + k: g[k].copy() for k in kept[2:]},
             "wall_x0": self._wx0.copy(),
             "wall_v": self._wv.copy(),
             "wall_s0": self._ws0.copy(),
@@ -464,10 +501,19 @@ class LammpsEngine(DEMEngine):
         s.call("commands", ["newton off", "comm_modify vel yes", "atom_modify sort 0 0.0"])
         s.call("commands", eng._model()[2:] + eng._wall_commands() + eng._tail())
         eng._set_wall_variables()
-        s.call("setup")
         f3 = np.zeros((eng._n, 3))
         f3[:, :2] = f
-        s.call("scatter", {"f": f3, "torque": t})
+        t3 = np.zeros((eng._n, 3))
+        t3[:, 2] = t
+        values = {"f": f3, "torque": t3}
+        kept = eng._kept_arrays()[2:]
+        if all("kept:" + k in a for k in kept):
+            # the set-up builds the lists and leaves the springs as they were saved
+            s.call("quiet_setup", *eng._quiet())
+            values.update({k: np.asarray(a["kept:" + k], dtype=np.float64) for k in kept})
+        else:  # a checkpoint of an earlier version: its set-up re-capped the springs
+            s.call("setup")
+        s.call("scatter", values)
         return eng
 
     def close(self) -> None:
@@ -655,8 +701,12 @@ class LammpsEngine(DEMEngine):
             self._version += 1
             values = list(self._pending.items())
             self._pending = {}
+            sync = None
+            if self._resync or self._step % REBUILD_EVERY != 0:
+                sync = (self._kept_arrays(), *self._quiet())
             try:
-                w = self.s.call("run", n, True, values, len(self.walls))
+                w = self.s.call("run", n, sync, values, len(self.walls))
+                self._resync = False
                 if w is not None:  # the wall sums after the run, reduced in the same call
                     self._cache["wall_sums"] = (self._version, w)
             except Exception as exc:  # LAMMPS stops on non-finite coordinates
