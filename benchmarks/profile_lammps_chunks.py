@@ -252,6 +252,7 @@ def main() -> None:
             subprocess.run(["tar", "-x", "-C", tmp], input=arch, check=True)
             src = Path(tmp) / "src"
         ratios: dict[str, list[float]] = defaultdict(list)
+        scaling: dict[str, list[float]] = defaultdict(list)
         if args.same_start:
             if src is None:
                 raise SystemExit("--same-start needs --baseline REV")
@@ -268,20 +269,28 @@ def main() -> None:
                     print(f"  step {int(step):6d}: {d:.3e}")
             return
         for k in range(args.rounds):
+            pss: dict[str, dict[int, float]] = defaultdict(dict)
             for ranks in args.ranks:
                 runs = [("this code", None)] + ([(args.baseline, src)] if src else [])
                 got = {}
                 for label, path in runs:
                     r = child(args, ranks, path)
                     got[label] = r
+                    pss[label][ranks] = r["pss"]
                     table(r, f"round {k + 1}, {label}")
                     print(f"    load average {os.getloadavg()[0]:.2f}")
                 if src:
                     ratios[f"{ranks} rank(s): this code / {args.baseline}"].append(
                         got["this code"]["pss"] / got[args.baseline]["pss"]
                     )
+            for label, by in pss.items():
+                if 1 in by and 2 in by:
+                    scaling[label].append(by[2] / by[1])
         for k, v in ratios.items():
             print(f"speed {k}: " + ", ".join(f"{x:.2f}" for x in v))
+        for label, vals in scaling.items():
+            print(f"{label}: 2 ranks / 1 rank on the whole experiment: "
+                  + ", ".join(f"{x:.2f}" for x in vals))  # fmt: skip
 
 
 if __name__ == "__main__":

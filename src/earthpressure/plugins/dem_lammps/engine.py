@@ -23,10 +23,12 @@ leapfrog of the numba engine does with its stored velocity; each ``advance`` con
 previous one exactly (``run N pre no``), so that chunks, checkpoints and restores do not
 change the trajectory. A restored engine's set-up builds the neighbour lists from the
 positions of its step; so, at every chunk boundary (a possible checkpoint), the running
-engine's lists are built from that step's positions too: LAMMPS rebuilds them inside every
-step that is a multiple of :data:`REBUILD_EVERY` (``fix balance`` with a threshold never
-reached: a forced rebuild, no re-balancing), and a chunk that starts at another step begins
-with a set-up that rebuilds them and changes nothing else (``_session.Node.resync``). A
+engine's lists are built from that step's positions too. For chunks of the servo's length
+(:data:`REBUILD_EVERY` steps or fewer, starting at a multiple of it) LAMMPS rebuilds them
+inside every step that is a multiple of REBUILD_EVERY (``fix balance`` with a threshold
+never reached: a forced rebuild, no re-balancing), so that such a chunk needs no set-up;
+any other chunk begins with a set-up that rebuilds them and changes nothing else
+(``_session.Node.resync``), and so does a switch between the two. A
 set-up also re-caps the sliding springs (F_s rescaled to μF_n where the last step's cap is
 exceeded by round-off; measured: it changes the trajectory at μ = 0.5, not at μ = 100):
 that of a restore or a resync runs with a friction no spring reaches and with the walls'
@@ -69,8 +71,9 @@ _DEPTH = 10.0
 
 _I64 = np.int64
 
-#: LAMMPS rebuilds the neighbour lists inside every step that is a multiple of this (the
-#: servo's chunk): a chunk starting there needs no set-up before it
+#: while the chunks are this long or shorter (the servo's), LAMMPS rebuilds the neighbour
+#: lists inside every step that is a multiple of this: a chunk starting there needs no
+#: set-up before it (a rebuild costs about half a set-up: not worth it for long chunks)
 REBUILD_EVERY = 10
 #: the friction of the pair style during a set-up that must not re-cap springs (the
 #: largest gran/hooke/history accepts; a spring reaches at most μ ≤ 1e4 times F_n)
@@ -140,6 +143,8 @@ class LammpsEngine(DEMEngine):
         self._pending: dict[str, float] = {}
         #: the lists must be rebuilt before the next run (write_restart re-distributes)
         self._resync = False
+        #: whether LAMMPS rebuilds the lists in every REBUILD_EVERY-th step (fix EPnb)
+        self._forced = False
 
     # ================================================================== creation
     @classmethod
@@ -268,9 +273,6 @@ class LammpsEngine(DEMEngine):
         g = math.hypot(gx, gy)
         if g > 0:
             lines.append(f"fix EPgrav all gravity {_fmt(g)} vector {_fmt(gx)} {_fmt(gy)} 0.0")
-        # a neighbour-list rebuild inside every step that is a multiple of REBUILD_EVERY
-        # (the fix forces one there; its threshold, max/mean atoms per rank, is never met)
-        lines.append(f"fix EPnb all balance {REBUILD_EVERY} 1e30 shift xy 1 1.1")
         return lines
 
     def _wall_region(self, b: int, w: WallSpec) -> str:
@@ -372,6 +374,14 @@ class LammpsEngine(DEMEngine):
             "thermo 0",
         ]
 
+    def _forced_rebuilds(self, on: bool) -> list[str]:
+        """Commands switching the rebuild inside every REBUILD_EVERY-th step on or off
+        (``fix balance`` forces one there; its threshold, the most atoms of a rank over
+        their mean, is never met)."""
+        if on:
+            return [f"fix EPnb all balance {REBUILD_EVERY} 1e30 shift xy 1 1.1"]
+        return ["unfix EPnb"]
+
     def _kept_arrays(self) -> list[str]:
         """The per-atom arrays a rebuild must not change: the last step's forces and
         torques, the undamped net force, the walls' contact arrays."""
@@ -450,6 +460,7 @@ class LammpsEngine(DEMEngine):
             "servo": list(self._servo),
             "ranks": self.s.ranks,
             "history_fix": self.s.call("history_fix"),
+            "forced_rebuilds": self._forced,
         }
         return EngineState(self.backend, arrays, meta)
 
@@ -499,7 +510,9 @@ class LammpsEngine(DEMEngine):
         s = eng.s
         # what a restart file does not hold
         s.call("commands", ["newton off", "comm_modify vel yes", "atom_modify sort 0 0.0"])
-        s.call("commands", eng._model()[2:] + eng._wall_commands() + eng._tail())
+        eng._forced = bool(m.get("forced_rebuilds", False))
+        lines = eng._model()[2:] + eng._wall_commands() + eng._tail()
+        s.call("commands", lines + (eng._forced_rebuilds(True) if eng._forced else []))
         eng._set_wall_variables()
         f3 = np.zeros((eng._n, 3))
         f3[:, :2] = f
@@ -701,9 +714,16 @@ class LammpsEngine(DEMEngine):
             self._version += 1
             values = list(self._pending.items())
             self._pending = {}
+            # the lists at this step are those built from its positions if LAMMPS rebuilt
+            # them in it (a servo chunk's boundary); else a set-up rebuilds them
+            aligned = self._step % REBUILD_EVERY == 0
+            forced = n <= REBUILD_EVERY and aligned
+            switch = self._forced_rebuilds(forced) if forced != self._forced else []
+            self._forced = forced
             sync = None
-            if self._resync or self._step % REBUILD_EVERY != 0:
-                sync = (self._kept_arrays(), *self._quiet())
+            if self._resync or switch or not forced:
+                before, after = self._quiet()
+                sync = (self._kept_arrays(), switch + before, after)
             try:
                 w = self.s.call("run", n, sync, values, len(self.walls))
                 self._resync = False
