@@ -25,7 +25,7 @@ the engines are run interleaved, numba-1, LAMMPS-1, numba-2, LAMMPS-2 in each of
 is reported with its range.
 
     python benchmarks/bench_dem.py [--steps 20000] [--repeats 3] [--quick] [--no-biaxial]
-        [--no-experiment] [--experiment-particles 2000]
+        [--no-experiment] [--experiment-only] [--experiment-particles 2000]
 """
 
 from __future__ import annotations
@@ -276,6 +276,8 @@ def main() -> None:
     ap.add_argument("--no-lammps", action="store_true")
     ap.add_argument("--no-experiment", action="store_true")
     ap.add_argument("--experiment-particles", type=int, default=2000)
+    ap.add_argument("--experiment-only", action="store_true",
+                    help="only the biaxial experiment on each back-end")  # fmt: skip
     args = ap.parse_args()
     sys.stdout.reconfigure(line_buffering=True)  # figures appear as they are measured
     if args.quick:
@@ -300,6 +302,22 @@ def main() -> None:
     d10 = read_lammps_data(f10)
     numba_pss(d10, 2.5, 1, 10, 10)  # compile
     print(numba.threading_layer())
+    if not args.experiment_only:
+        peer_and_scaling(args, d10, f10, exes, cores)
+    if not args.no_experiment and not args.no_lammps:
+        experiment(args, cores)
+    if not args.no_biaxial and not args.experiment_only:
+        paper_biaxial(cores)
+
+
+def peer_and_scaling(
+    args: argparse.Namespace, d10: dict, f10: Path, exes: list, cores: int
+) -> None:
+    """The peer problem, the scaling with the number of disks, LAMMPS's weak scaling."""
+    import numba
+
+    from earthpressure.dem.files import read_lammps_data
+
     print(f"\n== peer problem, 10,000 disks, {args.steps} timed steps, {args.repeats} "
           "interleaved rounds ==")  # fmt: skip
     engines = list(ENGINES)
@@ -396,42 +414,48 @@ def main() -> None:
                   f"(rounds: {', '.join(f'{e:.2f}' for e in eff)}); memory per rank "
                   f"{a['mbytes_per_rank']:.1f} / {b['mbytes_per_rank']:.1f} MB")  # fmt: skip
 
-    if not args.no_experiment and not args.no_lammps:
-        from earthpressure.plugins.dem_lammps._lib import missing_reason
 
-        if missing_reason() is None:
-            n = args.experiment_particles
-            print(f"\n== the biaxial experiment on each back-end: {n} disks, generation, "
-                  f"consolidation, 2 % shearing; {args.repeats} interleaved rounds ==")  # fmt: skip
-            er: dict[str, list[dict | None]] = {"numba-1": [], "lammps-1": [], "lammps-2": []}
-            for _ in range(args.repeats):
-                er["numba-1"].append(experiment_pss("numba", n, {"threads": 1}))
-                er["lammps-1"].append(experiment_pss("lammps", n, {}))
-                er["lammps-2"].append(experiment_pss("lammps", n, {"ranks": 2}))
-            numba.set_num_threads(cores)
-            for k, v in er.items():
-                m = median_run(v)
-                assert m is not None
-                print(f"{k:<10} {m['pss']:12.3e} particle-steps/s, {m['steps']} steps, "
-                      f"{m['time']:.1f} s")  # fmt: skip
-            print(ratio_line("  numba 1 thread / LAMMPS 1 rank", er["numba-1"], er["lammps-1"],
-                             "  (goal >= 3)"))  # fmt: skip
-            print(ratio_line("  LAMMPS 2 ranks / 1 rank", er["lammps-2"], er["lammps-1"],
-                             "  (goal >= 1.7)"))  # fmt: skip
-            print(f"LAMMPS back-end resident memory: {lammps_bytes_per_disk(20000):.0f} bytes "
-                  "per disk (RSS growth from 10,000 to 20,000 disks)")  # fmt: skip
+def experiment(args: argparse.Namespace, cores: int) -> None:
+    """The biaxial experiment on numba (1 thread) and LAMMPS (1 and 2 ranks)."""
+    import numba
 
-    if not args.no_biaxial:
-        from earthpressure.dem import BiaxialSpec, start_run
+    from earthpressure.plugins.dem_lammps._lib import missing_reason
 
-        print("\n== paper-scale biaxial: 9,726 disks to 15 % axial strain, 100 kPa ==")
-        t0 = time.perf_counter()
-        _, s = start_run(BiaxialSpec())
-        wall = time.perf_counter() - t0
-        print(f"wall time {wall:.1f} s (goal < 120 s); {s['steps']} steps, "
-              f"{s['particle_steps_per_second']:.3e} particle-steps/s, threads {cores}; "
-              f"phi_p {s['peak_friction_angle']:.2f}, "
-              f"phi_r {s['residual_friction_angle']:.2f} deg")  # fmt: skip
+    if missing_reason() is None:
+        n = args.experiment_particles
+        print(f"\n== the biaxial experiment on each back-end: {n} disks, generation, "
+              f"consolidation, 2 % shearing; {args.repeats} interleaved rounds ==")  # fmt: skip
+        er: dict[str, list[dict | None]] = {"numba-1": [], "lammps-1": [], "lammps-2": []}
+        for _ in range(args.repeats):
+            er["numba-1"].append(experiment_pss("numba", n, {"threads": 1}))
+            er["lammps-1"].append(experiment_pss("lammps", n, {}))
+            er["lammps-2"].append(experiment_pss("lammps", n, {"ranks": 2}))
+        numba.set_num_threads(cores)
+        for k, v in er.items():
+            m = median_run(v)
+            assert m is not None
+            print(f"{k:<10} {m['pss']:12.3e} particle-steps/s, {m['steps']} steps, "
+                  f"{m['time']:.1f} s")  # fmt: skip
+        print(ratio_line("  numba 1 thread / LAMMPS 1 rank", er["numba-1"], er["lammps-1"],
+                         "  (goal >= 3)"))  # fmt: skip
+        print(ratio_line("  LAMMPS 2 ranks / 1 rank", er["lammps-2"], er["lammps-1"],
+                         "  (goal >= 1.7)"))  # fmt: skip
+        print(f"LAMMPS back-end resident memory: {lammps_bytes_per_disk(20000):.0f} bytes "
+              "per disk (RSS growth from 10,000 to 20,000 disks)")  # fmt: skip
+
+
+def paper_biaxial(cores: int) -> None:
+    """The paper-scale biaxial test's wall time (numba, every thread)."""
+    from earthpressure.dem import BiaxialSpec, start_run
+
+    print("\n== paper-scale biaxial: 9,726 disks to 15 % axial strain, 100 kPa ==")
+    t0 = time.perf_counter()
+    _, s = start_run(BiaxialSpec())
+    wall = time.perf_counter() - t0
+    print(f"wall time {wall:.1f} s (goal < 120 s); {s['steps']} steps, "
+          f"{s['particle_steps_per_second']:.3e} particle-steps/s, threads {cores}; "
+          f"phi_p {s['peak_friction_angle']:.2f}, "
+          f"phi_r {s['residual_friction_angle']:.2f} deg")  # fmt: skip
 
 
 if __name__ == "__main__":

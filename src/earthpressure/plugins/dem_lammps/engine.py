@@ -422,7 +422,8 @@ class LammpsEngine(DEMEngine):
     # ================================================================== persistence
     def state(self) -> EngineState:
         """LAMMPS's restart file (its bytes) plus what the restart file does not hold: the
-        last forces and torques, the walls' motion, the material and the clocks."""
+        last forces and torques, the last net forces and wall contact arrays (put back
+        after the restore's set-up), the walls' motion, the material and the clocks."""
         self._flush()
         fd, path = tempfile.mkstemp(suffix=".restart", prefix="ep-lammps-")
         os.close(fd)
