@@ -16,8 +16,13 @@ initial state (the cross-check's 200 disks, platens moving, side walls on the se
 the largest difference of the four walls' forces, relative to the largest, is printed
 every 100 steps.
 
+With ``--rebuild-cost``: on one specimen (2,000 disks expanded, as the generation makes
+it), medians of 40 chunks, in rounds: 10 (and 100) steps after a set-up, as the code
+before issue 10 ran every chunk; 10 (100) steps with the forced rebuild in every 10th step;
+10 steps with neither.
+
     python benchmarks/profile_lammps_chunks.py [--ranks 1 2] [--particles 2000]
-        [--strain 0.02] [--rounds 1] [--baseline main] [--same-start]
+        [--strain 0.02] [--rounds 1] [--baseline main] [--same-start] [--rebuild-cost]
 """
 
 from __future__ import annotations
@@ -175,6 +180,55 @@ def same_start(ranks: int) -> dict[str, Any]:
     return {"rows": rows}
 
 
+def rebuild_cost(ranks: int, particles: int, rounds: int) -> None:
+    """Milliseconds per chunk with a set-up before it, with forced rebuilds, with neither."""
+    import math
+
+    from earthpressure.dem.engine import ContactMaterial
+    from earthpressure.dem.protocols.generation import expand_specimen, place_specimen
+    from earthpressure.plugins.dem_lammps.backend import LammpsDEMBackend
+    from earthpressure.plugins.dem_lammps.engine import LammpsEngine
+
+    be = LammpsDEMBackend()
+    mat = ContactMaterial(kn=1e7, ks=0.75e7, mu=0.5, density=2650.0, local_damping=0.7)
+    f = math.sqrt(particles / 9726)
+    w, h = 2.5 * f, 4.0 * f
+    eng, st = place_specimen(lambda s: be.create_engine(s, ranks=ranks), particles, w, h, mat,
+                             1.82e7, 1.36e7, 0.15, porosity=0.15, seed=1, friction=0.5,
+                             safety=0.25)  # fmt: skip
+    expand_specimen(eng, st, advance=eng.advance, width=w, height=h, stages=10,
+                    steps_per_stage=200)  # fmt: skip
+    assert isinstance(eng, LammpsEngine)
+    s, nw = eng.s, len(eng.walls)
+    plain = (eng._kept_arrays(), [], [])  # a set-up as before issue 10 (springs re-capped)
+
+    def med(n: int, sync: Any, reps: int = 40) -> float:
+        ts = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            s.call("run", n, sync, [], nw)
+            ts.append(time.perf_counter() - t0)
+        return sorted(ts)[reps // 2] * 1e3
+
+    rows: dict[str, list[float]] = defaultdict(list)
+    for k in range(rounds):
+        if k or eng._forced:  # the specimen's last chunk was a long one: no fix yet
+            s.call("commands", eng._forced_rebuilds(False))
+        s.call("setup")
+        rows["set-up, then 10 steps"].append(med(10, plain))
+        rows["10 steps, no rebuild"].append(med(10, None))
+        rows["set-up, then 100 steps"].append(med(100, plain, 8))
+        s.call("commands", eng._forced_rebuilds(True))
+        s.call("setup")
+        rows["10 steps, forced rebuild"].append(med(10, None))
+        rows["100 steps, 10 forced rebuilds"].append(med(100, None, 8))
+    print(f"{ranks} rank(s), {particles} disks, load average {os.getloadavg()[0]:.2f}: "
+          "milliseconds per chunk (median of each round)")  # fmt: skip
+    for k, v in rows.items():
+        print(f"  {k:<30} " + ", ".join(f"{x:.2f}" for x in v))
+    eng.close()
+
+
 def table(r: dict[str, Any], label: str) -> None:
     print(f"\n--- {label}: {r['ranks']} rank(s), {r['particles']} disks, {r['steps']} steps, "
           f"{r['total']:.1f} s, {r['pss']:.3e} particle-steps/s, "
@@ -230,8 +284,14 @@ def main() -> None:
     ap.add_argument("--baseline", default=None, help="a git revision timed beside this code")
     ap.add_argument("--same-start", action="store_true",
                     help="compare the wall forces of this code and --baseline")  # fmt: skip
+    ap.add_argument("--rebuild-cost", action="store_true",
+                    help="a chunk with a set-up, with forced rebuilds, with neither")  # fmt: skip
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.rebuild_cost:
+        for ranks in args.ranks:
+            rebuild_cost(ranks, args.particles, max(args.rounds, 3))
+        return
     if args.child:
         import earthpressure
 
