@@ -20,8 +20,21 @@ name (the mapping and its derivation: ``docs/dem-lammps.md``):
 
 Velocity Verlet and leapfrog: LAMMPS evaluates F(t + Δt) with v(t + Δt/2), as the
 leapfrog of the numba engine does with its stored velocity; each ``advance`` continues the
-previous one exactly (``run N pre no``) after a neighbour-list rebuild that keeps the last
-forces, so that chunks, checkpoints and restores do not change the trajectory.
+previous one exactly (``run N pre no``), so that chunks, checkpoints and restores do not
+change the trajectory. A restored engine's set-up builds the neighbour lists from the
+positions of its step; so, at every chunk boundary (a possible checkpoint), the running
+engine's lists are built from that step's positions too. For chunks of the servo's length
+(:data:`REBUILD_EVERY` steps or fewer, starting at a multiple of it) LAMMPS rebuilds them
+inside every step that is a multiple of REBUILD_EVERY (``fix balance`` with a threshold
+never reached: a forced rebuild, no re-balancing), so that such a chunk needs no set-up;
+any other chunk begins with a set-up that rebuilds them and changes nothing else
+(``_session.Node.resync``), and so does a switch between the two. A
+set-up also re-caps the sliding springs (F_s rescaled to μF_n where the last step's cap is
+exceeded by round-off; measured: it changes the trajectory at μ = 0.5, not at μ = 100):
+that of a restore or a resync runs with a friction no spring reaches and with the walls'
+fixes skipping every atom, and the forces and the fixes' per-atom values are put back. Each
+chunk is one call on the ranks: the walls' variables set since the last chunk, the rebuild
+if any, the run and the wall sums.
 """
 
 from __future__ import annotations
@@ -57,6 +70,14 @@ CAPABILITIES = frozenset({"local-damping", "set-radii", "wall-moment", "restart"
 _DEPTH = 10.0
 
 _I64 = np.int64
+
+#: while the chunks are this long or shorter (the servo's), LAMMPS rebuilds the neighbour
+#: lists inside every step that is a multiple of this: a chunk starting there needs no
+#: set-up before it (a rebuild costs about half a set-up: not worth it for long chunks)
+REBUILD_EVERY = 10
+#: the friction of the pair style during a set-up that must not re-cap springs (the
+#: largest gran/hooke/history accepts; a spring reaches at most μ ≤ 1e4 times F_n)
+_FREE_MU = 1e4
 
 
 def check_material(material: ContactMaterial) -> None:
@@ -118,6 +139,12 @@ class LammpsEngine(DEMEngine):
         self._cache: dict[str, tuple[int, Any]] = {}
         self._broken: str | None = None
         self._servo = (0.5, 0.002, 1.0)
+        #: wall variables set since the last run, sent with the next one
+        self._pending: dict[str, float] = {}
+        #: the lists must be rebuilt before the next run (write_restart re-distributes)
+        self._resync = False
+        #: whether LAMMPS rebuilds the lists in every REBUILD_EVERY-th step (fix EPnb)
+        self._forced = False
 
     # ================================================================== creation
     @classmethod
@@ -282,12 +309,13 @@ class LammpsEngine(DEMEngine):
 
     def _wall_fix(self, b: int, w: WallSpec, mu: float) -> str:
         return (
-            f"fix EPwf{b} all wall/gran/region granular hooke {_fmt(w.kn)} 0.0 "
+            f"fix EPwf{b} EPwall wall/gran/region granular hooke {_fmt(w.kn)} 0.0 "
             f"tangential linear_history {_fmt(w.ks)} 0.0 {_fmt(mu)} region EPw{b} contacts"
         )
 
     def _wall_commands(self) -> list[str]:
-        lines: list[str] = []
+        # the walls act on the group EPwall (every disk), emptied during a quiet set-up
+        lines: list[str] = ["group EPwall type 1"] if self.walls else []
         for b, w in enumerate(self.walls):
             lines += [
                 f"variable EPw{b}x0 internal 0.0",
@@ -346,23 +374,57 @@ class LammpsEngine(DEMEngine):
             "thermo 0",
         ]
 
+    def _forced_rebuilds(self, on: bool) -> list[str]:
+        """Commands switching the rebuild inside every REBUILD_EVERY-th step on or off
+        (``fix balance`` forces one there; its threshold, the most atoms of a rank over
+        their mean, is never met)."""
+        if on:
+            return [f"fix EPnb all balance {REBUILD_EVERY} 1e30 shift xy 1 1.1"]
+        return ["unfix EPnb"]
+
+    def _kept_arrays(self) -> list[str]:
+        """The per-atom arrays a rebuild must not change: the last step's forces and
+        torques, the undamped net force, the walls' contact arrays."""
+        return ["f", "torque", "fix:EPsf", *(f"fix:EPwf{b}" for b in range(len(self.walls)))]
+
+    def _quiet(self) -> tuple[list[str], list[str]]:
+        """The commands around a set-up that must leave the springs as they are (see
+        ``_session.Node.quiet_setup``)."""
+        m = self._mat
+        free = f"pair_style gran/hooke/history {_fmt(m.kn)} {_fmt(m.ks)} 0.0 0.0 {_fmt(_FREE_MU)} 0"
+        before, after = [free], [self._pair_style()]
+        if self.walls:
+            before.append("group EPwall clear")
+            after.append("group EPwall type 1")
+        return before, after
+
+    def _wall_values(self, b: int) -> dict[str, float]:
+        return {
+            f"EPw{b}x0": float(self._wx0[b, 0]),
+            f"EPw{b}y0": float(self._wx0[b, 1]),
+            f"EPw{b}vx": float(self._wv[b, 0]),
+            f"EPw{b}vy": float(self._wv[b, 1]),
+            f"EPw{b}s0": float(self._ws0[b]),
+        }
+
     def _set_wall_variables(self) -> None:
-        vals: list[tuple[str, float]] = []
         for b in range(len(self.walls)):
-            vals += [
-                (f"EPw{b}x0", self._wx0[b, 0]),
-                (f"EPw{b}y0", self._wx0[b, 1]),
-                (f"EPw{b}vx", self._wv[b, 0]),
-                (f"EPw{b}vy", self._wv[b, 1]),
-                (f"EPw{b}s0", float(self._ws0[b])),
-            ]
-        if vals:
-            self.s.call("set_internal", vals)
+            self._pending.update(self._wall_values(b))
+        self._flush()
+
+    def _flush(self) -> None:
+        """Send the wall variables set since the last run (before a set-up or a restart
+        file, which evaluate them; a run takes them with it)."""
+        if self._pending:
+            self.s.call("set_internal", list(self._pending.items()))
+            self._pending = {}
 
     # ================================================================== persistence
     def state(self) -> EngineState:
         """LAMMPS's restart file (its bytes) plus what the restart file does not hold: the
-        last forces and torques, the walls' motion, the material and the clocks."""
+        last forces and torques, the last net forces and wall contact arrays (put back
+        after the restore's set-up), the walls' motion, the material and the clocks."""
+        self._flush()
         fd, path = tempfile.mkstemp(suffix=".restart", prefix="ep-lammps-")
         os.close(fd)
         try:
@@ -371,11 +433,14 @@ class LammpsEngine(DEMEngine):
                 blob = np.frombuffer(fh.read(), dtype=np.uint8).copy()
         finally:
             os.unlink(path)
-        g = self._gather(("f", "torque"))
+        self._resync = True  # write_restart re-distributed the atoms (and re-initialised)
+        kept = tuple(self._kept_arrays())
+        g = self._gather(kept)
         arrays = {
             "restart": blob,
             "f": g["f"][:, :2].copy(),
             "torque": g["torque"][:, 2].copy(),
+            **{"kept:" + k: g[k].copy() for k in kept[2:]},
             "wall_x0": self._wx0.copy(),
             "wall_v": self._wv.copy(),
             "wall_s0": self._ws0.copy(),
@@ -396,6 +461,7 @@ class LammpsEngine(DEMEngine):
             "servo": list(self._servo),
             "ranks": self.s.ranks,
             "history_fix": self.s.call("history_fix"),
+            "forced_rebuilds": self._forced,
         }
         return EngineState(self.backend, arrays, meta)
 
@@ -445,12 +511,23 @@ class LammpsEngine(DEMEngine):
         s = eng.s
         # what a restart file does not hold
         s.call("commands", ["newton off", "comm_modify vel yes", "atom_modify sort 0 0.0"])
-        s.call("commands", eng._model()[2:] + eng._wall_commands() + eng._tail())
+        eng._forced = bool(m.get("forced_rebuilds", False))
+        lines = eng._model()[2:] + eng._wall_commands() + eng._tail()
+        s.call("commands", lines + (eng._forced_rebuilds(True) if eng._forced else []))
         eng._set_wall_variables()
-        s.call("setup")
         f3 = np.zeros((eng._n, 3))
         f3[:, :2] = f
-        s.call("scatter", {"f": f3, "torque": t})
+        t3 = np.zeros((eng._n, 3))
+        t3[:, 2] = t
+        values = {"f": f3, "torque": t3}
+        kept = eng._kept_arrays()[2:]
+        if all("kept:" + k in a for k in kept):
+            # the set-up builds the lists and leaves the springs as they were saved
+            s.call("quiet_setup", *eng._quiet())
+            values.update({k: np.asarray(a["kept:" + k], dtype=np.float64) for k in kept})
+        else:  # a checkpoint of an earlier version: its set-up re-capped the springs
+            s.call("setup")
+        s.call("scatter", values)
         return eng
 
     def close(self) -> None:
@@ -636,8 +713,23 @@ class LammpsEngine(DEMEngine):
             return
         with interrupts_deferred():
             self._version += 1
+            values = list(self._pending.items())
+            self._pending = {}
+            # the lists at this step are those built from its positions if LAMMPS rebuilt
+            # them in it (a servo chunk's boundary); else a set-up rebuilds them
+            aligned = self._step % REBUILD_EVERY == 0
+            forced = n <= REBUILD_EVERY and aligned
+            switch = self._forced_rebuilds(forced) if forced != self._forced else []
+            self._forced = forced
+            sync = None
+            if self._resync or switch or not forced:
+                before, after = self._quiet()
+                sync = (self._kept_arrays(), switch + before, after)
             try:
-                self.s.call("run", n, True)
+                w = self.s.call("run", n, sync, values, len(self.walls))
+                self._resync = False
+                if w is not None:  # the wall sums after the run, reduced in the same call
+                    self._cache["wall_sums"] = (self._version, w)
             except Exception as exc:  # LAMMPS stops on non-finite coordinates
                 self._broken = str(exc)
                 if "Non-numeric" not in str(exc) and "nan" not in str(exc).lower():
@@ -663,6 +755,7 @@ class LammpsEngine(DEMEngine):
         last step (or the set-up); nothing to do."""
 
     def _refresh(self, lines: list[str], values: dict[str, np.ndarray] | None = None) -> None:
+        self._flush()
         self._version += 1
         self.s.call("refresh", lines, values or {}, 0.5 * self._dt)
 
@@ -680,7 +773,7 @@ class LammpsEngine(DEMEngine):
         self._wx0[b] = (dx, dy)
         self._ws0[b] = self._step
         self._wv[b] = (float(velocity[0]), float(velocity[1]))
-        self._set_wall_variables()
+        self._pending.update(self._wall_values(b))  # sent with the next run
 
     def set_friction(self, mu: float | None = None, wall_mu: float | None = None) -> None:
         lines: list[str] = []
