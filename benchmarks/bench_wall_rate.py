@@ -84,11 +84,21 @@ def calibration(run: Any, out: Path, seed: int) -> dict[str, Any]:
     """The biaxial calibration (φp, φr, κ) of a seed's disks, computed once per seed
     (``OUT/calibration_seed<S>.json``): it does not depend on the wall's speed."""
     from earthpressure.dem.theory import calibrate_material
+    from earthpressure.errors import SimulationError
 
     f = out / f"calibration_seed{seed}.json"
     if not f.exists():
         t0 = time.perf_counter()
-        cal = calibrate_material(run, out / f"calibration_seed{seed}")
+        strain = run.p["calibration_axial_strain"]
+        try:
+            cal = calibrate_material(run, out / f"calibration_seed{seed}")
+        except SimulationError as exc:  # a specimen that reaches its residual later
+            if exc.cause != "calibration" or strain >= 0.2:
+                raise
+            print(f"seed {seed}: {exc}; calibrating again to 20 % axial strain", flush=True)
+            run.p["calibration_axial_strain"] = strain = 0.2
+            cal = calibrate_material(run, out / f"calibration_seed{seed}")
+        cal["axial_strain"] = strain
         cal["elapsed"] = time.perf_counter() - t0
         f.write_text(json.dumps(cal, indent=1))
     out_: dict[str, Any] = json.loads(f.read_text())
@@ -133,6 +143,7 @@ def run_one(
     s["load"] = [info.get("load_start"), info.get("load_end")]
     run.write(s)
     keep = {k: s.get(k) for k in KEEP}
+    keep["inertial_number"] = inum  # the target (the summary's is recomputed: rounding)
     wk = ("from_displacement", "to_displacement", "slip_angle", "slip_start", "residual_rms",
           "slip_angle_heel_plane", "residual_rms_heel_plane", "fixed_wall_depth",
           "slip_angle_by_threshold", "slip_start_by_threshold")  # fmt: skip
