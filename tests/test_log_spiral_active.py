@@ -195,9 +195,10 @@ def test_vector_equals_scalar(sc, c):
     v = solve_spiral_active({k: np.atleast_1d(x) for k, x in _one(phi, d, a, b, q, c).items()})
     assert float(v.thrust[0]) == pytest.approx(s.thrust, rel=1e-12)
     # Θ* of a flat maximum is ill-conditioned, but both solves take the bracket's end
-    # nearer the root of dE/dΘ: the same Θ* (it was 1e-5 apart when they took the end
-    # with the larger E, which on a flat maximum is rounding)
-    assert float(v.theta[0]) == pytest.approx(s.theta, rel=1e-9, abs=1e-11)
+    # nearer the root of dE/dΘ: the same Θ* (up to 1e-7 rad apart when they took the end
+    # with the larger E, which on a flat maximum is rounding); next to the plane limit
+    # (δ = 0, α ~ −1e-7°) dE/dΘ at Θ = 0 is rounding and Θ* ~ 1e-9 rad either way
+    assert float(v.theta[0]) == pytest.approx(s.theta, rel=1e-9, abs=1e-8)
 
 
 def test_vector_equals_scalar_on_a_block_of_random_scenes():
