@@ -151,9 +151,15 @@ REF_KEYS = (
 )
 
 
-def baseline_mechanism(rev: str):
-    """``NarrowWedge`` of git revision ``rev`` (its narrow_wedge.py and wedge_kernel.py,
-    loaded under other module names), for before/after timings in one run."""
+_BASELINES: dict = {}
+
+
+def baseline_mechanism(rev: str, module: str = "narrow_wedge"):
+    """The ``narrow_wedge`` (or ``arching``) module of git revision ``rev``, with that
+    revision's wedge_kernel.py, loaded under other module names, for before/after timings
+    in one run."""
+    if (rev, module) in _BASELINES:
+        return _BASELINES[rev, module]
     import importlib.util
     import types
 
@@ -171,11 +177,42 @@ def baseline_mechanism(rev: str):
         exec(compile(code, name, "exec"), mod.__dict__)
         return mod
 
-    kernel = load("ep_baseline_wedge_kernel", source("src/earthpressure/plugins/wedge_kernel.py"))
-    code = source("src/earthpressure/plugins/narrow_wedge.py").replace(
+    if (rev, "kernel") not in _BASELINES:
+        _BASELINES[rev, "kernel"] = load(
+            "ep_baseline_wedge_kernel", source("src/earthpressure/plugins/wedge_kernel.py")
+        )
+    kernel = _BASELINES[rev, "kernel"]
+    code = source(f"src/earthpressure/plugins/{module}.py").replace(
         "earthpressure.plugins.wedge_kernel", kernel.__name__
     )
-    return load("ep_baseline_narrow_wedge", code)
+    if module != "narrow_wedge":
+        code = code.replace("earthpressure.plugins.narrow_wedge", baseline_mechanism(rev).__name__)
+    _BASELINES[rev, module] = load(f"ep_baseline_{module}", code)
+    return _BASELINES[rev, module]
+
+
+def versus(baseline: str | None, n: int, t: dict, cpu: dict, new: dict, old: dict | None) -> str:
+    """The baseline's figures of a row timed by ``interleaved`` ("new", "old"): its
+    scenes/s, the speed-up per CPU-second, and whether every result column is the same."""
+    if baseline is None or old is None:
+        return ""
+    same, ulp = True, 0.0
+    for k, v in new.items():
+        a, b = np.asarray(v), np.asarray(old[k])
+        if a.dtype.kind != "f":
+            same &= bool(np.array_equal(a, b))
+            continue
+        eq = (a == b) | (np.isnan(a) & np.isnan(b))
+        if not eq.all():
+            same = False
+            fin = np.isfinite(a) & np.isfinite(b) & ~eq
+            ulp = max(ulp, float(np.max(np.abs(a - b)[fin] / np.spacing(np.abs(b[fin])))))
+    diff = "all columns bit-identical" if same else f"columns differ by <= {ulp:.0f} ulp"
+    return (
+        f"; {baseline}: {n / t['old']:.2e} scenes/s ({n / cpu['old']:.2e} per CPU-second), "
+        f"speed-up per CPU-second {cpu['old'] / cpu['new']:.2f} (wall {t['old'] / t['new']:.2f})"
+        f", {diff}"
+    )
 
 
 CPU: dict = {}  # best CPU time of each callable of the last ``interleaved`` call
@@ -220,36 +257,36 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
         old.solve_many(random_columns(1000, rng))
         fns["old"] = lambda: old.solve_many(cols)
     t = interleaved(fns)
+    cpu0 = dict(CPU)
     out = mech.solve_many(cols)
     idx = rng.choice(n, n_ref, replace=False)
     errs = [abs(out["thrust"][i] / brute_force_narrow(*(float(cols[k][i]) for k in REF_KEYS))[0]
                 - 1) for i in idx]  # fmt: skip
     finite = bool(np.all(np.isfinite(out["thrust"])))
-    base = ""
-    if old is not None:
-        same = np.array_equal(old.solve_many(cols)["thrust"], out["thrust"])
-        base = (
-            f"; {baseline}: {n / t['old']:.2e} scenes/s, speed-up {t['old'] / t['new']:.2f}, "
-            f"thrust bit-identical: {same}"
-        )
+    base = versus(baseline, n, t, cpu0, out, old.solve_many(cols) if old else None)
     print(
         f"[3a] narrow-wedge passive kernel, {n:.0e} scenes with every parameter random: "
-        f"{n / t['new']:.2e} scenes/s (goal >= 5e6/s; {n / CPU['new']:.2e} per CPU-second)"
+        f"{n / t['new']:.2e} scenes/s (goal >= 5e6/s; {n / cpu0['new']:.2e} per CPU-second)"
         f"{base}; all finite: {finite}; max rel. "
         f"error vs brute force on {n_ref} scenes: {max(errs):.1e} (goal 1e-12)"
     )
     # the same scenes with cohesion and adhesions (passive), then active ones
     ccols = with_cohesion(cols, rng)
-    t = interleaved({"new": lambda: mech.solve_many(ccols)})["new"]
-    cpu = CPU["new"]
+    fns = {"new": lambda: mech.solve_many(ccols)}
+    if old is not None:
+        fns["old"] = lambda: old.solve_many(ccols)
+    tt = interleaved(fns)
+    cc = dict(CPU)
+    t, cpu = tt["new"], cc["new"]
     out = mech.solve_many(ccols)
+    base = versus(baseline, n, tt, cc, out, old.solve_many(ccols) if old else None)
     keys = (*REF_KEYS, "soil.cohesion", "wall.adhesion", "backfill.fixed_wall_adhesion")
     errs = [abs(out["thrust"][i] / brute_force_narrow(*(float(ccols[k][i]) for k in keys))[0]
                 - 1) for i in idx[: n_ref // 2]]  # fmt: skip
     print(
         f"[3b] narrow-wedge passive kernel, c–φ with adhesions: {n / t:.2e} scenes/s "
         f"({n / cpu:.2e} per CPU-second); "
-        f"max rel. error vs brute force on {n_ref // 2}: {max(errs):.1e}"
+        f"max rel. error vs brute force on {n_ref // 2}: {max(errs):.1e}{base}"
     )
     acols = with_cohesion(random_columns(n, rng, active=True), rng)
     acols["soil.cohesion"] = np.where(rng.uniform(0, 1, n) < 0.5, 0.0, acols["soil.cohesion"])
@@ -258,10 +295,14 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
         acols["backfill.fixed_wall_adhesion"], acols["soil.cohesion"]
     )
     a0 = {k: v for k, v in acols.items() if k not in ("soil.cohesion", "wall.adhesion")}
-    t = interleaved({
+    fns = {
         "c0": lambda: mech.solve_many(a0, mode="active"),
         "c": lambda: mech.solve_many(acols, mode="active"),
-    })  # fmt: skip
+    }
+    if old is not None:
+        fns["old c0"] = lambda: old.solve_many(a0, mode="active")
+        fns["old c"] = lambda: old.solve_many(acols, mode="active")
+    t = interleaved(fns)
     cpu = dict(CPU)
     out0 = mech.solve_many(a0, mode="active")
     out = mech.solve_many(acols, mode="active")
@@ -280,11 +321,26 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
         f"{n / t['c']:.2e} scenes/s ({n / cpu['c']:.2e} per CPU-second) (goal >= 5e6/s); max "
         f"rel. error vs brute force on {n_ref // 2} each: {max(e0):.1e}, {max(ec):.1e}"
     )
+    if old is not None:
+        for label, key, cc in (("cohesionless", "c0", a0), ("half c–φ", "c", acols)):
+            o = old.solve_many(cc, mode="active")
+            new_out = out0 if key == "c0" else out
+            tk = {"new": t[key], "old": t["old " + key]}
+            ck = {"new": cpu[key], "old": cpu["old " + key]}
+            print(f"     [3c] active {label}{versus(baseline, n, tk, ck, new_out, o)}")
     arch = Arching()
     ar = {**acols, "wall.friction_angle": acols["wall.friction_angle"]}
-    t = interleaved({"a": lambda: arch.solve_many(ar, mode="active")})["a"]
-    cpu = CPU["a"]
+    fns = {"new": lambda: arch.solve_many(ar, mode="active")}
+    old_arch = baseline_mechanism(baseline, "arching").Arching() if baseline else None
+    if old_arch is not None:
+        fns["old"] = lambda: old_arch.solve_many(ar, mode="active")
+    tt = interleaved(fns)
+    cc = dict(CPU)
+    t, cpu = tt["new"], cc["new"]
     out = arch.solve_many(ar, mode="active")
+    base = versus(
+        baseline, n, tt, cc, out, old_arch.solve_many(ar, mode="active") if old_arch else None
+    )
     errs = []
     for i in idx[: n_ref // 4]:
         phi, d, d1 = (
@@ -310,7 +366,7 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
     print(
         f"[3d] arching kernel (active, half c–φ): {n / t:.2e} scenes/s ({n / cpu:.2e} per "
         f"CPU-second) (goal >= 5e6/s); max "
-        f"rel. error vs the integrated slice equation on {n_ref // 4}: {max(errs):.1e}"
+        f"rel. error vs the integrated slice equation on {n_ref // 4}: {max(errs):.1e}{base}"
     )
     # the sweep a user runs: widths × displacements on the paper's scene, softening on,
     # through the public, validating ep.sweep
@@ -329,6 +385,8 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
         old_scene = scene.with_values({"soil.softening.kp1_angle": "softened"})
         fns["old"] = lambda: ep.sweep(old_scene, "narrow-wedge", vary, host=host)
         fns["new softened"] = lambda: ep.sweep(old_scene, "narrow-wedge", vary)
+        # the same scene (a baseline that knows soil.softening.kp1_angle)
+        fns["old default"] = lambda: ep.sweep(scene, "narrow-wedge", vary, host=host)
     t = interleaved(fns)
     cpu = dict(CPU)
     res = ep.sweep(scene, "narrow-wedge", vary)
@@ -351,6 +409,10 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
             f"kp1_angle = softened {m * m / t['new softened']:.2e} scenes/s (speed-up "
             f"{t['old'] / t['new softened']:.2f}, thrust bit-identical: {same})"
         )
+        o = ep.sweep(scene, "narrow-wedge", vary, host=host)
+        tk = {"new": t["new"], "old": t["old default"]}
+        ck = {"new": cpu["new"], "old": cpu["old default"]}
+        base += f"; the same scene through {baseline}" + versus(baseline, m * m, tk, ck, res, o)
     print(
         f"[3e] ep.sweep width × displacement ({m}×{m} = {m * m:.0e} scenes, softening on): "
         f"{m * m / t['new']:.2e} scenes/s (goal >= 5e6/s; {m * m / cpu['new']:.2e} per "

@@ -39,6 +39,7 @@ from earthpressure.plugins.wedge_kernel import (
     cohesion_coefficient,
     coulomb_ka_level,
     in_blocks,
+    on_rows,
 )
 from earthpressure.validation import require_zero
 
@@ -52,19 +53,24 @@ _X_SERIES = 1.0
 _N_TERMS = 26
 
 
-def _series(x: F64, coef: list[float]) -> F64:
-    """Σ coef[k] (−x)^k by Horner's rule."""
-    y = -x
-    out = np.full(np.shape(x), coef[-1])
-    for c in reversed(coef[:-1]):
-        out = out * y + c
-    return out
-
-
 _C1 = [1.0 / math.factorial(k + 1) for k in range(_N_TERMS)]
 _C2 = [1.0 / math.factorial(k + 2) for k in range(_N_TERMS)]
 _CPSI = [(k + 1) / math.factorial(k + 2) for k in range(_N_TERMS)]
 _CCHI = [(k + 2) / math.factorial(k + 3) for k in range(_N_TERMS)]
+#: the four series' coefficients, one row each (φ1, φ2, ψ, χ), as columns for Horner's rule
+_COEF = np.array([_C1, _C2, _CPSI, _CCHI])[:, :, None]
+
+
+def _series4(x: F64) -> F64:
+    """Σ coef[k] (−x)^k of the four series at the values ``x`` (1-D), by Horner's rule on
+    a (4, len(x)) array: one multiply and one add per term for all four (each rounded as
+    ``out * y + c``)."""
+    y = -x
+    out = np.repeat(_COEF[:, -1], x.size, axis=1)
+    for k in range(_N_TERMS - 2, -1, -1):
+        out *= y
+        out += _COEF[:, k]
+    return out
 
 
 def phi_functions(x: ArrayLike) -> tuple[F64, F64, F64, F64]:
@@ -75,15 +81,21 @@ def phi_functions(x: ArrayLike) -> tuple[F64, F64, F64, F64]:
     ∫₀¹ e^{−xs} ds, ∫₀¹ e^{−xs}(1 − s) ds, ∫₀¹ e^{−xs} s ds and ∫₀¹ (1 − e^{−xs}) s ds / x.
     """
     x = np.asarray(x, dtype=np.float64)
-    small = x < _X_SERIES
-    xs = np.where(small, x, 0.0)
-    xl = np.where(small, 1.0, x)
-    em = np.exp(-xl)
-    f1 = np.where(small, _series(xs, _C1), -np.expm1(-xl) / xl)
-    f2 = np.where(small, _series(xs, _C2), (1.0 - f1) / xl)
-    psi = np.where(small, _series(xs, _CPSI), (-np.expm1(-xl) - xl * em) / (xl * xl))
-    chi = np.where(small, _series(xs, _CCHI), (0.5 - f1 + f2) / xl)
-    return f1, f2, psi, chi
+    xf = x.reshape(-1)
+    small = xf < _X_SERIES
+    xl = np.where(small, 1.0, xf)
+    out = np.empty((4, xf.size))
+    f1, f2, psi, chi = out
+    e1 = -np.expm1(-xl)
+    np.divide(e1, xl, out=f1)
+    np.divide(1.0 - f1, xl, out=f2)
+    np.divide(e1 - xl * np.exp(-xl), xl * xl, out=psi)
+    np.divide(0.5 - f1 + f2, xl, out=chi)
+    # the series where x is small, evaluated on those values only
+    idx = np.flatnonzero(small)
+    if idx.size:
+        out[:, idx] = _series4(xf[idx])
+    return f1.reshape(x.shape), f2.reshape(x.shape), psi.reshape(x.shape), chi.reshape(x.shape)
 
 
 def _tan_deg(d: F64) -> F64:
@@ -302,6 +314,12 @@ class Arching(FailureMechanism):
         return in_blocks(lambda a, _shp: _arching_block(a, mode), arrs, shape)
 
 
+def _kc_active(coh: F64, cw: F64, sp: F64, cp: F64, pm: F64, dm: F64, Ss: F64, cd: F64) -> F64:
+    """kc = c Kc cos δ of Coulomb's active wedge by superposition, where c > 0."""
+    cos_sum = np.sin((90.0 - pm - dm) * _RAD)
+    return coh * cohesion_coefficient(sp, cp, cos_sum, Ss, cw / coh, passive=False) * cd
+
+
 def _arching_block(a: list[F64], mode: str) -> dict[str, F64]:
     """One block of :meth:`Arching.solve_many` (columns in its ``keys`` order, then c,
     c_w, c_w1)."""
@@ -314,10 +332,8 @@ def _arching_block(a: list[F64], mode: str) -> dict[str, F64]:
     if mode == "active":
         Ss = np.sin(p + de)
         k = coulomb_ka_level(p, de, sp, cp, Ss) * cd
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = np.where(coh > 0, cw / coh, 0.0)
-        kcoef = cohesion_coefficient(sp, cp, np.sin((90.0 - pm - dm) * _RAD), Ss, r, passive=False)
-        kc = coh * kcoef * cd
+        # 0 where c = 0: evaluated on the cohesive rows only
+        kc = on_rows(coh > 0, _kc_active, (coh, cw, sp, cp, pm, dm, Ss, cd))
     else:
         k = 1.0 - sp
         kc = np.zeros(np.shape(k))

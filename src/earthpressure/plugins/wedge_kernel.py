@@ -69,18 +69,24 @@ REGIMES = ("trapezoid", "triangle", "kink")
 
 
 def coulomb_kp_level(
-    phi: F64, delta: F64, cos_sum: F64 | None = None, sin_phi: F64 | None = None
+    phi: F64,
+    delta: F64,
+    cos_sum: F64 | None = None,
+    sin_phi: F64 | None = None,
+    sin_sum: F64 | None = None,
 ) -> F64:
     """Coulomb Kp for a vertical wall and level ground (radians in).
 
     Kp = cos²φ / [cos δ (1 − √r)²], r = sin(φ+δ) sin φ / cos δ; since
     1 − r = cos(φ+δ) cos φ / cos δ this is Kp = cos δ (1 + √r)² / cos²(φ+δ), which
     keeps full accuracy as φ + δ → 90°. ``cos_sum`` may pass cos(φ+δ) computed more
-    accurately by the caller (from degrees), ``sin_phi`` sin φ already computed.
+    accurately by the caller (from degrees), ``sin_phi`` sin φ and ``sin_sum`` sin(φ+δ)
+    already computed.
     """
     cd = np.cos(delta)
     sp = np.sin(phi) if sin_phi is None else sin_phi
-    root = np.sqrt(np.sin(phi + delta) * sp / cd)
+    ss = np.sin(phi + delta) if sin_sum is None else sin_sum
+    root = np.sqrt(ss * sp / cd)
     cs = np.cos(phi + delta) if cos_sum is None else cos_sum
     return cd * (1.0 + root) ** 2 / (cs * cs)
 
@@ -91,18 +97,19 @@ def coulomb_tan_critical(
     sin_phi: F64 | None = None,
     cos_phi: F64 | None = None,
     sin_sum: F64 | None = None,
+    cos_delta: F64 | None = None,
 ) -> F64:
     """tan θc of Coulomb's passive critical plane (vertical wall, level ground).
 
     tan θc = [−sin φ s + √(sin φ s cos δ)]/(cos φ s), s = sin(φ+δ), rationalised as
     sin φ (cos δ − sin φ s) / (cos φ (sin φ s + √(sin φ s cos δ))): no cancellation.
     sin φ·s does not underflow as φ >= _TINY = 1e-150 rad (θc → 45° − φ/2 as φ → 0).
-    Already computed sin φ, cos φ, sin(φ+δ) may be passed in.
+    Already computed sin φ, cos φ, sin(φ+δ), cos δ may be passed in.
     """
     s = np.sin(phi + delta) if sin_sum is None else sin_sum
     sp = np.sin(phi) if sin_phi is None else sin_phi
     cp = np.cos(phi) if cos_phi is None else cos_phi
-    cd = np.cos(delta)
+    cd = np.cos(delta) if cos_delta is None else cos_delta
     sps = sp * s
     return sp * (cd - sps) / (cp * (sps + np.sqrt(sps * cd)))
 
@@ -116,6 +123,27 @@ def _quadratic_roots(a2: F64, a1: F64, a0: F64) -> tuple[F64, F64]:
         r1 = np.where(a2 != 0, qd / a2, np.where(a1 != 0, -a0 / a1, np.nan))
         r2 = np.where(qd != 0, a0 / qd, np.nan)
     return r1, r2
+
+
+def on_rows(
+    mask: NDArray[np.bool_] | bool,
+    fn: Callable[..., F64],
+    args: Sequence[F64 | float],
+    fill: float = 0.0,
+) -> F64:
+    """``fn(*args)`` where ``mask`` holds and ``fill`` elsewhere, ``fn`` evaluated on those
+    rows only (gathered): for a term that only some scenes have (cohesion). ``fn`` must be
+    element-wise: its values are then those of a call on every row, bit for bit."""
+    shape = np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args))
+    m = np.broadcast_to(mask, shape).reshape(-1)
+    if bool(m.all()):
+        return np.asarray(fn(*args), dtype=np.float64)
+    out = np.full(shape, fill)
+    idx = np.flatnonzero(m)
+    if idx.size:
+        sub = [a if np.ndim(a) == 0 else np.broadcast_to(a, shape).reshape(-1)[idx] for a in args]
+        out.reshape(-1)[idx] = fn(*sub)
+    return out
 
 
 def _cubic_minima(a3: F64, a2: F64, a1: F64, a0: F64, scale: F64) -> tuple[F64, F64]:
@@ -148,8 +176,17 @@ def _cubic_minima(a3: F64, a2: F64, a1: F64, a0: F64, scale: F64) -> tuple[F64, 
         m = 2.0 * np.sqrt(-pm / 3.0)
         arg = np.where(pm < 0, 3.0 * q / (pm * m), 0.0)
         ang = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
-        r_hi = np.where(three, m * np.cos(ang), y1) + shift
-        r_lo = np.where(three, m * np.cos(ang - 4.0 * np.pi / 3.0) + shift, np.nan)
+        # libm's cosine (6–8 ns a value, not vectorised) only on the rows with three real
+        # roots where they are few (2 % of a width × displacement sweep, 60 % of random
+        # scenes); it is evaluated value by value, so the bits are those of a full call
+        c_hi, c_lo = ang, ang - 4.0 * np.pi / 3.0
+        if 2 * np.count_nonzero(three) < np.size(three):
+            c_hi = np.cos(c_hi, out=np.zeros(np.shape(c_hi)), where=three)
+            c_lo = np.cos(c_lo, out=np.zeros(np.shape(c_lo)), where=three)
+        else:
+            c_hi, c_lo = np.cos(c_hi), np.cos(c_lo)
+        r_hi = np.where(three, m * c_hi, y1) + shift
+        r_lo = np.where(three, m * c_lo + shift, np.nan)
     if not np.any(small):
         return r_hi, r_lo
     # the quadratic's roots where the cubic term is negligible (rare: a few per thousand),
@@ -322,12 +359,16 @@ def solve_wedge(
     shape = np.broadcast_shapes(*(a.shape for a in arrs))
     soft = softening is not None and bool(np.any(arrs[14] > arrs[15]))  # a row past its peak
     same = not soft and (phi_mob_deg is None or bool(np.array_equal(arrs[7], arrs[2])))
-    cohesive = bool(np.any(arrs[8] != 0.0) or np.any(arrs[9] != 0.0) or np.any(arrs[10] != 0.0))
+    # (c_w1 does not enter in active mode: the wedge leaves the fixed wall)
+    cohesive = bool(
+        np.any(arrs[8] != 0.0) or np.any(arrs[9] != 0.0) or (not active and np.any(arrs[10] != 0.0))
+    )
     finite = bool(np.all(np.isfinite(arrs[5])))  # no row without a fixed wall
     kernel: Callable[..., WedgeSolution] = _solve_block_active if active else _solve_block
 
     def block(a: list[F64], shp: tuple[int, ...]) -> WedgeSolution:
-        """The block's solution with the derived columns (E cos δ, E/(½γH²), θ)."""
+        """The block's solution with the derived columns (E/(½γH²), θ; the kernel gives
+        E cos δ with the cos δ it has)."""
         same_here = same
         if soft:  # eq. 10 on this block
             a[7] = friction_angle_at_displacement(a[2], a[12], a[13], a[14], a[15], a[5])
@@ -336,7 +377,6 @@ def solve_wedge(
         H, g = a[0], a[1]
         return replace(
             sol,
-            horizontal_thrust=sol.thrust * np.cos(sol.wall_friction_angle * _RAD),
             coefficient=sol.thrust / (0.5 * g * H * H),
             slip_angle=np.arctan(sol.tan_theta) / _RAD,
         )
@@ -402,6 +442,12 @@ def in_blocks(
     return {k: v if v.shape == shape else v.reshape(shape) for k, v in out.items()}
 
 
+def _kc1(Cc: F64, coh: F64, cw1: F64, sp: F64, cp: F64, c_sum1: F64, s_sum1: F64) -> F64:
+    """Kpc1·c/γ of the fixed wall (Coulomb's passive c–φ wedge by superposition) where c > 0."""
+    r1 = cw1 / coh
+    return Cc * cohesion_coefficient(sp, cp, c_sum1, s_sum1, r1, passive=True)
+
+
 def _solve_block(
     H: F64,
     g: F64,
@@ -443,18 +489,19 @@ def _solve_block(
     c, s = np.sin((90.0 - ph - d) * _RAD), np.sin(phi + de)
     tmax = c / s
     c_sum1 = np.sin((90.0 - ph - d1) * _RAD)
-    kp1 = coulomb_kp_level(phi, de1, c_sum1, sp)
+    s_sum1 = np.sin(phi + de1)
+    kp1 = coulomb_kp_level(phi, de1, c_sum1, sp, s_sum1)
     c1, s1 = np.cos(phi - de1), np.sin(phi - de1)
     HH = 0.5 * H * H
     if cohesive:
         Cc, Cw, Cw1 = coh / g, cw / g, cw1 / g  # per unit weight [m]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r1 = np.where(coh > 0, cw1 / coh, 0.0)
         # the fixed wall's cohesion part, Coulomb's c–φ passive wedge by superposition
-        KC1 = Cc * cohesion_coefficient(sp, cp, c_sum1, np.sin(phi + de1), r1, passive=True)
+        # (0 where c = 0: evaluated on the cohesive rows only)
+        KC1 = on_rows(coh > 0, _kc1, (Cc, coh, cw1, sp, cp, c_sum1, s_sum1))
 
     # ---- triangle family: Coulomb's critical plane, or the kink if it is cut off
-    tc = coulomb_tan_critical(phi, de, sp, cp, s)
+    cd = np.cos(de)
+    tc = coulomb_tan_critical(phi, de, sp, cp, s, cd)
     if cohesive:
         # c–φ: α/t + β + γ't over (c − s t); stationary at (βs + γ'c)t² + 2αs t − αc = 0
         al = (HH + Q * H) * sp + Cc * cp * H
@@ -523,12 +570,13 @@ def _solve_block(
     kc1m: F64 | float = KC1 if cohesive else 0.0
     if same:
         dm_deg, pm_deg = d, ph
-        spm, cpm, cm, sm, kp1m, c1m, s1m = sp, cp, c, s, kp1, c1, s1
+        spm, cpm, cm, sm, kp1m, c1m, s1m, cdm = sp, cp, c, s, kp1, c1, s1, cd
     else:
         dm_deg = np.minimum(d, pm_deg)
         d1m_deg = np.minimum(d1, pm_deg)
         pm, dm, d1m = np.maximum(pm_deg * _RAD, _TINY), dm_deg * _RAD, d1m_deg * _RAD
         spm, cpm = np.sin(pm), np.cos(pm)
+        cdm = np.cos(dm)
         cm, sm = np.sin((90.0 - pm_deg - dm_deg) * _RAD), np.sin(pm + dm)
         at_peak = kp1_peak != 0.0
         if np.any(at_peak):
@@ -538,12 +586,11 @@ def _solve_block(
             kp1m, c1m, s1m = kp1, c1p, s1p
         else:  # Kp1 at φ(S), δ1 capped at it
             c_sum1m = np.sin((90.0 - pm_deg - d1m_deg) * _RAD)
-            kp1m = coulomb_kp_level(pm, d1m, c_sum1m, spm)
+            s_sum1m = np.sin(pm + d1m)
+            kp1m = coulomb_kp_level(pm, d1m, c_sum1m, spm, s_sum1m)
             c1m, s1m = np.cos(pm - d1m), np.sin(pm - d1m)
             if cohesive:
-                kc1m = Cc * cohesion_coefficient(
-                    spm, cpm, c_sum1m, np.sin(pm + d1m), r1, passive=True
-                )
+                kc1m = on_rows(coh > 0, _kc1, (Cc, coh, cw1, spm, cpm, c_sum1m, s_sum1m))
             if np.any(at_peak):
                 kp1m = np.where(at_peak, kp1, kp1m)
                 c1m = np.where(at_peak, c1p, c1m)
@@ -577,6 +624,7 @@ def _solve_block(
         e1 = e1 + np.where(trap, g * kc1m * h, 0.0)
     return WedgeSolution(
         thrust=thrust,
+        horizontal_thrust=thrust * cdm,
         thrust_gamma=e_g,
         thrust_q=e_q,
         tan_theta=t_star,
@@ -641,7 +689,8 @@ def _solve_block_active(
     z0: F64 = np.zeros(())
     if cohesive:
         Cc, Cw = coh / g, cw / g
-        z0 = active_crack_depth(H, g, q, coh, cw, sp, cp, phi, de, C, S)
+        # 0 where c = 0: evaluated on the cohesive rows only
+        z0 = on_rows(coh > 0, active_crack_depth, (H, g, q, coh, cw, sp, cp, phi, de, C, S))
     L = H - z0  # the wall's contact length below the crack
     tk = np.where(finite, L / Bs, 0.0)
 
@@ -700,7 +749,7 @@ def _solve_block_active(
     # ---- the thrust on the critical plane with the mobilised friction angle
     if same:
         dm_deg, pm_deg = d, ph
-        spm, cpm, Cm, Sm = sp, cp, C, S
+        spm, cpm, Cm, Sm, dm = sp, cp, C, S, de
     else:
         dm_deg = np.minimum(d, pm_deg)
         pm, dm = np.maximum(pm_deg * _RAD, _TINY), dm_deg * _RAD
@@ -709,7 +758,7 @@ def _solve_block_active(
     trap = regime == TRAPEZOID
     tt = np.where(trap, t_star, 0.0)
     ts = np.where(trap, 1.0, t_star)
-    t = np.where(trap, tt, ts)
+    t = t_star  # = np.where(trap, tt, ts)
     drive = t * cpm - spm  # ∝ sin(θ − φ)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = g / (Cm + Sm * t)
@@ -727,8 +776,10 @@ def _solve_block_active(
     total = e_g + e_q + e_c
     held = total <= 0.0  # the soil stands by itself: no thrust on the wall
     zero = np.zeros(np.shape(total))
+    thrust = np.where(held, zero, total)
     return WedgeSolution(
-        thrust=np.where(held, zero, total),
+        thrust=thrust,
+        horizontal_thrust=thrust * np.cos(dm),
         thrust_gamma=np.where(held, zero, e_g),
         thrust_q=np.where(held, zero, e_q),
         tan_theta=t_star,
