@@ -96,3 +96,39 @@ def test_compare_marks_approximate_results():
     assert notes["coulomb"][0].startswith("approximate here:")
     assert "critical width" in notes["coulomb"][0]
     assert not any(n.startswith("approximate") for n in notes["narrow-wedge"])
+
+
+@pytest.mark.parametrize(
+    ("name", "scene"),
+    [
+        ("narrow-wedge", ep.default_scene()),
+        ("arching", ep.default_scene().with_values({"mode": "active", "soil.cohesion": 5.0})),
+    ],
+)
+def test_a_mechanism_that_blocks_itself_gets_every_row_in_one_call(monkeypatch, name, scene):
+    """``sweep`` gives ``solve_many`` blocks of ``BLOCK_ROWS`` rows, but every row in one
+    call to a mechanism that declares ``blocks_itself`` (narrow-wedge, arching: their
+    kernels work in blocks of 8192 rows), with the same numbers in every column."""
+    import earthpressure.api as api
+
+    mech = type(ep.default_host().mechanism(name))
+    assert mech.blocks_itself
+    calls: list[int] = []
+    solve_many = mech.solve_many
+
+    def spy(self, columns, *, mode):
+        calls.append(max(np.size(v) for v in columns.values()))
+        return solve_many(self, columns, mode=mode)
+
+    monkeypatch.setattr(mech, "solve_many", spy)
+    monkeypatch.setattr(api, "BLOCK_ROWS", 1000)
+    vary = {"backfill.width": np.linspace(1, 30, 50), "wall.displacement": np.linspace(0, 1.2, 50)}
+    one = ep.sweep(scene, name, vary)
+    assert calls == [2500]
+    calls.clear()
+    monkeypatch.setattr(mech, "blocks_itself", False)
+    blocks = ep.sweep(scene, name, vary)
+    assert calls == [1000, 1000, 500]
+    assert one.keys() == blocks.keys()
+    for k in one:
+        np.testing.assert_array_equal(one[k], blocks[k], err_msg=k)

@@ -411,9 +411,11 @@ def sweep(
 def _solve_blocks(
     mech: FailureMechanism, full: Mapping[str, Any], mode: str, n: int
 ) -> dict[str, NDArray[Any]]:
-    """``mech.solve_many`` over blocks of :data:`BLOCK_ROWS` rows, the result columns
-    broadcast to the rows and joined (the same numbers as one call)."""
-    if n <= BLOCK_ROWS:  # one block: a column the mechanism made for this call is kept
+    """``mech.solve_many`` over blocks of :data:`BLOCK_ROWS` rows (all rows at once for a
+    mechanism that ``blocks_itself``), the result columns broadcast to the rows and
+    joined (the same numbers as one call)."""
+    rows = MAX_ROWS if getattr(mech, "blocks_itself", False) else BLOCK_ROWS
+    if n <= rows:  # one block: a column the mechanism made for this call is kept
         try:
             res = mech.solve_many(full, mode=mode)
         except EarthPressureError:
@@ -429,8 +431,8 @@ def _solve_blocks(
             out[k] = a if fresh or not n else np.broadcast_to(a, (n,)).copy()
         return out
     parts: dict[str, list[NDArray[Any]]] = {}
-    for start in range(0, n, BLOCK_ROWS):
-        stop = min(start + BLOCK_ROWS, n)
+    for start in range(0, n, rows):
+        stop = min(start + rows, n)
         block = {
             k: (v[start:stop] if isinstance(v, np.ndarray) and v.ndim else v)
             for k, v in full.items()

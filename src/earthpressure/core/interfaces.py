@@ -134,6 +134,11 @@ class FailureMechanism(_Named):
     cost: ClassVar[int] = 10
     #: True when :meth:`solve_many` solves columns of scenes at once.
     vectorised: ClassVar[bool] = False
+    #: True when :meth:`solve_many` splits long columns into blocks itself, so that its
+    #: temporaries do not grow with the number of rows: :func:`earthpressure.sweep` then
+    #: gives it every row in one call rather than blocks of 65536 rows (which costs a
+    #: copy of every result column and the page faults of fresh arrays for every block).
+    blocks_itself: ClassVar[bool] = False
     #: True when :meth:`thrust_displacement_curve` gives E(S).
     displacement_curve: ClassVar[bool] = False
     #: ``"package.module:function"`` of an oracle ``(scene) -> Reference`` that solves the

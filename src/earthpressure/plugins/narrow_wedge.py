@@ -94,6 +94,7 @@ class NarrowWedge(FailureMechanism):
     modes = ("active", "passive")
     cost = 2
     vectorised = True
+    blocks_itself = True  # solve_wedge works in blocks of 8192 rows
     displacement_curve = True
     reference = "earthpressure.testing.oracles:narrow_wedge"
 
@@ -318,7 +319,7 @@ class NarrowWedge(FailureMechanism):
         )
         out = {k: np.asarray(getattr(sol, k)) for k in _COLUMNS}
         # the names, as in solve()'s details (the kernel's codes index REGIMES)
-        out["regime"] = _REGIME_NAMES[np.asarray(sol.regime, dtype=np.intp)]
+        out["regime"] = np.take(_REGIME_NAMES, np.asarray(sol.regime, dtype=np.intp))
         return out
 
     def thrust_displacement_curve(

@@ -125,6 +125,15 @@ def _quadratic_roots(a2: F64, a1: F64, a0: F64) -> tuple[F64, F64]:
     return r1, r2
 
 
+def _gather(a: F64 | float, idx: NDArray[np.intp], shape: tuple[int, ...]) -> F64 | float:
+    """The values of ``a`` (broadcast to ``shape``) at the flat indices ``idx``."""
+    if isinstance(a, float) or a.ndim == 0:
+        return a
+    if a.shape == shape and len(shape) == 1:  # a block's column
+        return a[idx]
+    return np.broadcast_to(a, shape).reshape(-1)[idx]
+
+
 def on_rows(
     mask: NDArray[np.bool_] | bool,
     fn: Callable[..., F64],
@@ -134,14 +143,14 @@ def on_rows(
     """``fn(*args)`` where ``mask`` holds and ``fill`` elsewhere, ``fn`` evaluated on those
     rows only (gathered): for a term that only some scenes have (cohesion). ``fn`` must be
     element-wise: its values are then those of a call on every row, bit for bit."""
-    shape = np.broadcast_shapes(np.shape(mask), *(np.shape(a) for a in args))
+    shape = np.broadcast(mask, *args).shape
     m = np.broadcast_to(mask, shape).reshape(-1)
     if bool(m.all()):
         return np.asarray(fn(*args), dtype=np.float64)
     out = np.full(shape, fill)
     idx = np.flatnonzero(m)
     if idx.size:
-        sub = [a if np.ndim(a) == 0 else np.broadcast_to(a, shape).reshape(-1)[idx] for a in args]
+        sub = [_gather(a, idx, shape) for a in args]
         out.reshape(-1)[idx] = fn(*sub)
     return out
 
@@ -223,16 +232,6 @@ class WedgeSolution:
     horizontal_thrust: Num = math.nan  # E cos δ (mobilised)
     coefficient: Num = math.nan  # E / (½γH²)
     slip_angle: Num = math.nan  # θ [deg]
-
-
-def _numerator(
-    t: F64, H: F64, B: F64, Q: F64, sp: F64, cp: F64, kp1: F64, c1: F64, s1: F64
-) -> tuple[F64, F64]:
-    """(N_γ, N_q)(t) of the passive trapezoid family (E = γ N / (c − s t)), Q = q/γ."""
-    h = H - B * t
-    ng = (B * H - 0.5 * B * B * t) * (sp + t * cp) + 0.5 * kp1 * h * h * (c1 - s1 * t)
-    nq = Q * (B * (sp + t * cp) + kp1 * h * (c1 - s1 * t))
-    return ng, nq
 
 
 def cohesion_coefficient(
@@ -493,6 +492,8 @@ def _solve_block(
     kp1 = coulomb_kp_level(phi, de1, c_sum1, sp, s_sum1)
     c1, s1 = np.cos(phi - de1), np.sin(phi - de1)
     HH = 0.5 * H * H
+    QH = Q * H
+    HQ = HH + QH  # (½H² + qH/γ): the triangle's load
     if cohesive:
         Cc, Cw, Cw1 = coh / g, cw / g, cw1 / g  # per unit weight [m]
         # the fixed wall's cohesion part, Coulomb's c–φ passive wedge by superposition
@@ -504,12 +505,13 @@ def _solve_block(
     tc = coulomb_tan_critical(phi, de, sp, cp, s, cd)
     if cohesive:
         # c–φ: α/t + β + γ't over (c − s t); stationary at (βs + γ'c)t² + 2αs t − αc = 0
-        al = (HH + Q * H) * sp + Cc * cp * H
-        be = (HH + Q * H) * cp + Cw * H * sp
+        al = HQ * sp + Cc * cp * H
+        be = HQ * cp + Cw * H * sp
         ga = (Cw + Cc) * cp * H
         tcc = al * c / (al * s + np.sqrt(al * al * s * s + al * c * (be * s + ga * c)))
         tc = np.where(Cc > 0, tcc, tc)
     t_tri = np.maximum(tc, tk)
+    gHQ = g * HQ
     with np.errstate(divide="ignore", invalid="ignore"):
         if cohesive:
             e_tri = np.where(
@@ -518,7 +520,7 @@ def _solve_block(
         else:
             e_tri = np.where(
                 t_tri < tmax,
-                g * (HH + Q * H) * (sp + t_tri * cp) / (t_tri * (c - s * t_tri)),
+                gHQ * (sp + t_tri * cp) / (t_tri * (c - s * t_tri)),
                 np.inf,
             )
 
@@ -527,8 +529,10 @@ def _solve_block(
     BH = Bs * H
     BB = 0.5 * Bs * Bs
     QK = Q * kp1
-    n0 = BH * sp + kp1 * HH * c1 + Q * Bs * sp + QK * H * c1
-    n1 = BH * cp - BB * sp - kp1 * (HH * s1 + BH * c1) + Q * Bs * cp - QK * (H * s1 + Bs * c1)
+    QB = Q * Bs
+    HB1 = H * s1 + Bs * c1
+    n0 = BH * sp + kp1 * HH * c1 + QB * sp + QK * H * c1
+    n1 = BH * cp - BB * sp - kp1 * (HH * s1 + BH * c1) + QB * cp - QK * HB1
     n2 = -BB * cp + kp1 * (BH * s1 + BB * c1) + QK * Bs * s1
     n3 = -kp1 * BB * s1
     if cohesive:
@@ -536,7 +540,7 @@ def _solve_block(
         # KC1 h (c1 − s1 t) and the plane's cohesion c B cos φ (1 + t²)
         v0 = (Cw + Cw1) * H
         n0 = n0 + (v0 * sp + KC1 * H * c1 + Cc * cp * Bs)
-        n1 = n1 + (v0 * cp - Cw1 * Bs * sp - KC1 * (H * s1 + Bs * c1))
+        n1 = n1 + (v0 * cp - Cw1 * Bs * sp - KC1 * HB1)
         n2 = n2 + (-Cw1 * Bs * cp + KC1 * Bs * s1 + Cc * cp * Bs)
     a3 = -2.0 * s * n3
     a2 = 3.0 * c * n3 - s * n2
@@ -544,10 +548,11 @@ def _solve_block(
     a0 = c * n1 + s * n0
     best_e = g * n0 / c if all_finite else np.where(finite, g * n0 / c, np.inf)  # θ → 0
     best_t = np.zeros(shape)
+    a3_3, a2_2 = 3.0 * a3, 2.0 * a2  # P'(t) = (3 a3 t + 2 a2) t + a1
     for r in _cubic_minima(a3, a2, a1, a0, hi):
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             f = ((a3 * r + a2) * r + a1) * r + a0  # one Newton step on P
-            fp = (3.0 * a3 * r + 2.0 * a2) * r + a1
+            fp = (a3_3 * r + a2_2) * r + a1
             r = r - np.divide(f, fp, out=np.zeros(np.shape(f)), where=fp != 0)
             # E at the candidate (any value where it is not a candidate: not selected)
             e_r = g * (((n3 * r + n2) * r + n1) * r + n0) / (c - s * r)
@@ -562,7 +567,7 @@ def _solve_block(
     regime = use_tri * (TRIANGLE + (tc < tk).astype(np.int64))  # TRIANGLE = 1, KINK = 2
     with np.errstate(divide="ignore"):
         crit_width = H / tc
-        coulomb = g * (HH + Q * H) * (sp + tc * cp) / (tc * (c - s * tc))
+        coulomb = gHQ * (sp + tc * cp) / (tc * (c - s * tc))
         if cohesive:
             coulomb = np.where(Cc > 0, g * (al / tc + be + ga * tc) / (c - s * tc), coulomb)
 
@@ -599,21 +604,27 @@ def _solve_block(
                     kc1m = np.where(at_peak, KC1, kc1m)
     trap = regime == TRAPEZOID
     tt = t_star * trap  # t_star is finite and >= 0: exactly np.where(trap, t_star, 0.0)
-    ng, nq = _numerator(tt, H, Bs, Q, spm, cpm, kp1m, c1m, s1m)
+    # (N_γ, N_q)(t) of the trapezoid family (E = γ N / (c − s t)) at tt
+    h_t = H - Bs * tt  # the plane's depth at the fixed wall
+    w_t = BH - BB * tt  # the trapezoid's area / B
+    d_t = spm + tt * cpm  # ∝ sin(θ + φ)
+    f_t = c1m - s1m * tt  # ∝ cos(θ + φ − δ1)
+    ng = w_t * d_t + 0.5 * kp1m * h_t * h_t * f_t
+    nq = Q * (Bs * d_t + kp1m * h_t * f_t)
     ts = np.where(trap, 1.0, t_star)
     with np.errstate(divide="ignore", invalid="ignore"):
         inv_trap = g / (cm - sm * tt)
         f_tri = g * (spm + ts * cpm) / (ts * (cm - sm * ts))
     e_g = np.where(trap, ng * inv_trap, HH * f_tri)
-    e_q = np.where(trap, nq * inv_trap, Q * H * f_tri)
-    h = np.where(trap, H - Bs * tt, 0.0)
+    e_q = np.where(trap, nq * inv_trap, QH * f_tri)
+    h = np.where(trap, h_t, 0.0)
     with np.errstate(divide="ignore"):
-        weight = np.where(trap, g * (BH - BB * tt) + q * Bs, (g * HH + q * H) / ts)
+        weight = np.where(trap, g * w_t + q * Bs, (g * HH + q * H) / ts)
     e1 = kp1m * (0.5 * g * h * h + q * h)  # h = 0 off the trapezoid family
     thrust = e_g + e_q
     e_c: F64 | float = 0.0
     if cohesive:
-        nc_trap = (Cw * H + Cw1 * h) * (spm + tt * cpm) + kc1m * h * (c1m - s1m * tt)
+        nc_trap = (Cw * H + Cw1 * h) * d_t + kc1m * h * f_t
         nc_trap = nc_trap + Cc * cpm * Bs * (1.0 + tt * tt)
         with np.errstate(divide="ignore", invalid="ignore"):
             nc_tri = (Cc * cpm * H * (1.0 + ts * ts) / ts + Cw * H * (spm + ts * cpm)) / (
@@ -631,7 +642,7 @@ def _solve_block(
         regime=regime,
         weight=weight,
         fixed_wall_reaction=e1,
-        intersection_depth=np.where(trap, h, np.nan),
+        intersection_depth=np.where(trap, h_t, np.nan),
         critical_width=crit_width,
         coulomb_thrust=coulomb,
         friction_angle=np.asarray(pm_deg, dtype=np.float64),
@@ -696,9 +707,12 @@ def _solve_block_active(
 
     # ---- triangle family (t >= tk): (−α/t + β − γ't)/(C + S t), stationary where
     # (βS + γ'C) t² − 2αS t − αC = 0
-    A = 0.5 * (H + z0) * L + Q * L
+    hl = 0.5 * (H + z0) * L  # the triangle's area below the crack / tan θ
+    QL = Q * L
+    CwL = Cw * L
+    A = hl + QL
     al = A * sp + Cc * cp * L
-    be = A * cp + Cw * L * sp
+    be = A * cp + CwL * sp
     ga = (Cw + Cc) * cp * L
     a2 = be * S + ga * C
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -723,7 +737,8 @@ def _solve_block_active(
     # ---- trapezoid family on (tan φ, tk): N(t) = (W − C_w)(t cos φ − sin φ) − c B cos φ (1+t²)
     BH = Bs * H
     BB = 0.5 * Bs * Bs
-    w0 = BH + Q * Bs - Cw * L
+    QB = Q * Bs
+    w0 = BH + QB - CwL
     w1 = -BB
     G = Cc * cp * Bs
     n0 = -w0 * sp - G
@@ -760,19 +775,21 @@ def _solve_block_active(
     ts = np.where(trap, 1.0, t_star)
     t = t_star  # = np.where(trap, tt, ts)
     drive = t * cpm - spm  # ∝ sin(θ − φ)
+    w_t = BH - BB * tt  # the trapezoid's area / B
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = g / (Cm + Sm * t)
-        e_g = np.where(trap, (BH - BB * tt) * drive, 0.5 * (H + z0) * L * drive / ts) * inv
-        e_q = np.where(trap, Q * Bs * drive, Q * L * drive / ts) * inv
+        e_g = np.where(trap, w_t * drive, hl * drive / ts) * inv
+        e_q = np.where(trap, QB * drive, QL * drive / ts) * inv
+        adh = -CwL * drive  # the wall adhesion's part, −(c_w/γ) L (t cos φ − sin φ)
         e_c = (
             np.where(
                 trap,
-                -Cw * L * drive - Cc * cpm * Bs * (1.0 + tt * tt),
-                -Cw * L * drive - Cc * cpm * L * (1.0 + ts * ts) / ts,
+                adh - Cc * cpm * Bs * (1.0 + tt * tt),
+                adh - Cc * cpm * L * (1.0 + ts * ts) / ts,
             )
             * inv
         )
-        weight = np.where(trap, g * (BH - BB * tt) + q * Bs, (g * 0.5 * (H + z0) + q) * L / ts)
+        weight = np.where(trap, g * w_t + q * Bs, (g * 0.5 * (H + z0) + q) * L / ts)
     total = e_g + e_q + e_c
     held = total <= 0.0  # the soil stands by itself: no thrust on the wall
     zero = np.zeros(np.shape(total))
