@@ -404,15 +404,14 @@ def bench_sweep(n: int, n_ref: int, baseline: str | None) -> None:
         same = np.array_equal(
             fns["old"]()["thrust"], ep.sweep(old_scene, "narrow-wedge", vary)["thrust"]
         )
-        base = (
-            f"; {baseline} (Kp1 at φ(S)): {m * m / t['old']:.2e} scenes/s, this code with "
-            f"kp1_angle = softened {m * m / t['new softened']:.2e} scenes/s (speed-up "
-            f"{t['old'] / t['new softened']:.2f}, thrust bit-identical: {same})"
-        )
         o = ep.sweep(scene, "narrow-wedge", vary, host=host)
         tk = {"new": t["new"], "old": t["old default"]}
         ck = {"new": cpu["new"], "old": cpu["old default"]}
-        base += f"; the same scene through {baseline}" + versus(baseline, m * m, tk, ck, res, o)
+        base = versus(baseline, m * m, tk, ck, res, o) + (
+            f"; with kp1_angle = softened (a baseline from before that option): {baseline} "
+            f"{m * m / t['old']:.2e} scenes/s, this code {m * m / t['new softened']:.2e} "
+            f"(speed-up {t['old'] / t['new softened']:.2f}, thrust bit-identical: {same})"
+        )
     print(
         f"[3e] ep.sweep width × displacement ({m}×{m} = {m * m:.0e} scenes, softening on): "
         f"{m * m / t['new']:.2e} scenes/s (goal >= 5e6/s; {m * m / cpu['new']:.2e} per "
