@@ -316,9 +316,11 @@ class Arching(FailureMechanism):
 
 
 def _kc_active(coh: F64, cw: F64, sp: F64, cp: F64, pm: F64, dm: F64, Ss: F64, cd: F64) -> F64:
-    """kc = c Kc cos δ of Coulomb's active wedge by superposition, where c > 0."""
+    """kc = c Kc cos δ of Coulomb's active wedge by superposition (0 where c = 0)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.where(coh > 0, cw / coh, 0.0)
     cos_sum = np.sin((90.0 - pm - dm) * _RAD)
-    return coh * cohesion_coefficient(sp, cp, cos_sum, Ss, cw / coh, passive=False) * cd
+    return coh * cohesion_coefficient(sp, cp, cos_sum, Ss, r, passive=False) * cd
 
 
 def _arching_block(a: list[F64], mode: str) -> dict[str, F64]:

@@ -140,16 +140,18 @@ def on_rows(
     args: Sequence[F64 | float],
     fill: float = 0.0,
 ) -> F64:
-    """``fn(*args)`` where ``mask`` holds and ``fill`` elsewhere, ``fn`` evaluated on those
-    rows only (gathered): for a term that only some scenes have (cohesion). ``fn`` must be
-    element-wise: its values are then those of a call on every row, bit for bit."""
+    """``fn(*args)``, a term that only some scenes have (cohesion): ``fn`` must be
+    element-wise, defined on every row and equal to ``fill`` where ``mask`` does not hold.
+    Where the mask holds on at most half of the rows, ``fn`` is evaluated on those rows
+    only (gathered), else on all of them: the same bits either way."""
     shape = np.broadcast(mask, *args).shape
     m = np.broadcast_to(mask, shape).reshape(-1)
-    if bool(m.all()):
+    count = int(np.count_nonzero(m))
+    if 2 * count > m.size:  # gathering would cost more than it saves
         return np.asarray(fn(*args), dtype=np.float64)
     out = np.full(shape, fill)
-    idx = np.flatnonzero(m)
-    if idx.size:
+    if count:
+        idx = np.flatnonzero(m)
         sub = [_gather(a, idx, shape) for a in args]
         out.reshape(-1)[idx] = fn(*sub)
     return out
@@ -442,8 +444,10 @@ def in_blocks(
 
 
 def _kc1(Cc: F64, coh: F64, cw1: F64, sp: F64, cp: F64, c_sum1: F64, s_sum1: F64) -> F64:
-    """Kpc1·c/γ of the fixed wall (Coulomb's passive c–φ wedge by superposition) where c > 0."""
-    r1 = cw1 / coh
+    """Kpc1·c/γ of the fixed wall (Coulomb's passive c–φ wedge by superposition); 0 where
+    c = 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(coh > 0, cw1 / coh, 0.0)
     return Cc * cohesion_coefficient(sp, cp, c_sum1, s_sum1, r1, passive=True)
 
 
