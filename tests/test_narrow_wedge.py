@@ -421,3 +421,28 @@ def test_scalar_inputs_stay_scalars_with_the_same_results():
     for f in wk.WedgeSolution.__dataclass_fields__:
         assert np.array_equal(getattr(lean, f), getattr(full, f), equal_nan=True), f
         assert getattr(lean, f).shape == B.shape
+
+
+def test_in_blocks_columns_that_are_zero_in_some_blocks():
+    """A column that is the scalar +0 for the first block is allocated zeroed and not
+    written where a block gives +0 again; blocks that give values (or −0.0) still write
+    them, in the right rows."""
+    from earthpressure.plugins import wedge_kernel as wk
+
+    n = 3 * wk.BLOCK + 5
+    x = np.arange(n, dtype=np.float64)
+
+    def fn(a, shp):
+        (v,) = a
+        late = bool(v[0] >= 2 * wk.BLOCK)
+        return {
+            "zero_then_values": v if late else 0.0,
+            "signed": -0.0 if late else 0.0,
+            "same": v * 2.0,
+        }
+
+    out = wk.in_blocks(fn, [x], (n,), threads=2)
+    late = x >= 2 * wk.BLOCK
+    assert np.array_equal(out["zero_then_values"], np.where(late, x, 0.0))
+    assert np.array_equal(np.signbit(out["signed"]), late)
+    assert np.array_equal(out["same"], 2.0 * x)

@@ -398,6 +398,14 @@ def solve_wedge(
     return WedgeSolution(**out)
 
 
+def _is_plus_zero(v: ArrayLike) -> bool:
+    """Whether ``v`` is the one value +0.0 (a 0-d result of a block)."""
+    if np.ndim(v) != 0:
+        return False
+    x = float(np.asarray(v))
+    return x == 0.0 and math.copysign(1.0, x) > 0
+
+
 def in_blocks(
     fn: Callable[[list[F64], tuple[int, ...]], Mapping[str, ArrayLike]],
     arrs: Sequence[F64],
@@ -418,11 +426,17 @@ def in_blocks(
     flat = [a.reshape(()) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1) for a in arrs]
     first = fn([a if a.ndim == 0 else a[:BLOCK] for a in flat], (BLOCK,))
     types = dtypes or {}
-    out: dict[str, NDArray[Any]] = {k: np.empty(n, dtype=types.get(k, np.float64)) for k in first}
+    # a column that is +0 for the first block (no cohesion, no crack) is allocated zeroed
+    # (calloc: its pages are mapped only if a block writes another value), others empty
+    zeros = {k for k, v in first.items() if _is_plus_zero(v)}
+    out: dict[str, NDArray[Any]] = {
+        k: (np.zeros if k in zeros else np.empty)(n, dtype=types.get(k, np.float64)) for k in first
+    }
 
     def store(res: Mapping[str, ArrayLike], sl: slice) -> None:
         for k, v in res.items():  # scalars broadcast
-            out[k][sl] = v
+            if k not in zeros or not _is_plus_zero(v):
+                out[k][sl] = v
 
     store(first, slice(0, BLOCK))
 
