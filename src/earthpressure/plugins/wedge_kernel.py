@@ -268,7 +268,9 @@ def cohesion_coefficient(
         # (cos δ = C cos φ + S sin φ), at θ → 90° it tends to −γ'/S; the supremum is one of
         # them where no stationary point lies above φ
         best = np.maximum(-cos_phi / (sin_phi * (C * cos_phi + S * sin_phi)), -g / S)
-        best = np.broadcast_to(best, np.shape(r1 + r2 + best))
+        best = np.broadcast_to(
+            best, np.broadcast_shapes(np.shape(r1), np.shape(r2), np.shape(best))
+        )
         for r in (r1, r2):
             ok = (r > lo) & np.isfinite(r)
             rr = np.where(ok, r, 1.0)
@@ -737,7 +739,7 @@ def _solve_block_active(
         qd = al * S + np.sqrt(al * al * S * S + al * C * a2)  # NaN: no stationary point
         ra = np.where(a2 > 0, qd / a2, np.inf)
         rb = -al * C / qd
-    tc = np.full(np.shape(ra + rb), np.nan)
+    tc = np.full(np.broadcast_shapes(np.shape(ra), np.shape(rb)), np.nan)
     ec = np.full(np.shape(tc), -np.inf)
     for r in (ra, rb):
         ok = (r > tlo) & np.isfinite(r)
@@ -762,7 +764,7 @@ def _solve_block_active(
     n0 = -w0 * sp - G
     n1 = w0 * cp - w1 * sp
     n2 = w1 * cp - G
-    best_e = np.full(np.shape(n0 + tk), -np.inf)
+    best_e = np.full(np.broadcast_shapes(np.shape(n0), np.shape(tk)), -np.inf)
     best_t = np.zeros(np.shape(best_e))
     for r in _quadratic_roots(n2 * S, 2.0 * n2 * C, n1 * C - S * n0):
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -810,23 +812,26 @@ def _solve_block_active(
         weight = np.where(trap, g * w_t + q * Bs, (g * 0.5 * (H + z0) + q) * L / ts)
     total = e_g + e_q + e_c
     held = total <= 0.0  # the soil stands by itself: no thrust on the wall
-    zero = np.zeros(np.shape(total))
-    thrust = np.where(held, zero, total)
+    thrust = total
+    if np.any(held):
+        zero = np.zeros(np.shape(total))
+        thrust = np.where(held, zero, total)
+        e_g, e_q, e_c = (np.where(held, zero, x) for x in (e_g, e_q, e_c))
     return WedgeSolution(
         thrust=thrust,
         horizontal_thrust=thrust * np.cos(dm),
-        thrust_gamma=np.where(held, zero, e_g),
-        thrust_q=np.where(held, zero, e_q),
+        thrust_gamma=e_g,
+        thrust_q=e_q,
         tan_theta=t_star,
         regime=regime,
         weight=weight,
-        fixed_wall_reaction=zero,
+        fixed_wall_reaction=np.zeros(()),
         intersection_depth=np.where(trap, H - Bs * tt, np.nan),
         critical_width=crit_width,
         coulomb_thrust=coulomb,
         friction_angle=np.asarray(pm_deg, dtype=np.float64),
         wall_friction_angle=np.asarray(dm_deg, dtype=np.float64),
-        thrust_c=np.where(held, zero, e_c),
+        thrust_c=np.asarray(e_c, dtype=np.float64),
         crack_depth=np.asarray(z0, dtype=np.float64),
     )
 
