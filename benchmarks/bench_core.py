@@ -18,7 +18,10 @@
    kernel alone (goal < 100 µs), and ``solve_many`` on random scenes of its whole domain
    (goal >= 10⁶ scenes/s), checked against scalar solves; with the load average.
 
-``--only 6`` runs row 6 alone.
+``--only sweep`` runs row 3 alone, ``--only log-spiral`` row 6. ``--baseline REV`` times the
+narrow kernels of git revision REV interleaved with today's in every row [3a]–[3e] (per
+CPU-second and wall) and says whether every result column is bit-identical (else by how
+many ulp it differs), and the log-spiral's in row 6.
 """
 
 from __future__ import annotations
@@ -206,7 +209,10 @@ def versus(baseline: str | None, n: int, t: dict, cpu: dict, new: dict, old: dic
         if not eq.all():
             same = False
             fin = np.isfinite(a) & np.isfinite(b) & ~eq
-            ulp = max(ulp, float(np.max(np.abs(a - b)[fin] / np.spacing(np.abs(b[fin])))))
+            if fin.any():  # (else only NaN or inf differ: an infinite number of ulp)
+                ulp = max(ulp, float(np.max(np.abs(a - b)[fin] / np.spacing(np.abs(b[fin])))))
+            else:
+                ulp = float("inf")
     diff = "all columns bit-identical" if same else f"columns differ by <= {ulp:.0f} ulp"
     return (
         f"; {baseline}: {n / t['old']:.2e} scenes/s ({n / cpu['old']:.2e} per CPU-second), "
