@@ -108,7 +108,7 @@ def test_compare_marks_approximate_results():
 def test_a_mechanism_that_blocks_itself_gets_every_row_in_one_call(monkeypatch, name, scene):
     """``sweep`` gives ``solve_many`` blocks of ``BLOCK_ROWS`` rows, but every row in one
     call to a mechanism that declares ``blocks_itself`` (narrow-wedge, arching: their
-    kernels work in blocks of 8192 rows), with the same numbers in every column."""
+    kernels work in blocks of 32768 rows), with the same numbers in every column."""
     import earthpressure.api as api
 
     mech = type(ep.default_host().mechanism(name))

@@ -199,7 +199,7 @@ class Arching(FailureMechanism):
     modes = ("active", "at-rest")
     cost = 3
     vectorised = True
-    blocks_itself = True  # in_blocks: blocks of 8192 rows
+    blocks_itself = True  # in_blocks: blocks of BLOCK (32768) rows
     reference = "earthpressure.testing.oracles:arching"
 
     def applies(self, scene: Scene) -> Applicability:

@@ -94,7 +94,7 @@ class NarrowWedge(FailureMechanism):
     modes = ("active", "passive")
     cost = 2
     vectorised = True
-    blocks_itself = True  # solve_wedge works in blocks of 8192 rows
+    blocks_itself = True  # solve_wedge works in blocks of BLOCK (32768) rows
     displacement_curve = True
     reference = "earthpressure.testing.oracles:narrow_wedge"
 

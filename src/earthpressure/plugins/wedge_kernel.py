@@ -287,10 +287,12 @@ def coulomb_ka_level(phi: F64, delta: F64, sin_phi: F64, cos_phi: F64, sin_sum: 
 
 
 #: Arrays longer than this are solved in blocks of this size, spread over ``threads``
-#: worker threads (numpy releases the GIL). 8192 doubles (64 KiB) keep the temporaries in
-#: the cache and below glibc's mmap threshold (128 KiB): larger blocks have every
-#: temporary mapped and page-faulted afresh, 1.5x the CPU time at 32768 (measured).
-BLOCK = 8192
+#: worker threads (numpy releases the GIL during each ufunc loop). Measured on the idle
+#: two-core machine (2026-12-16, 10⁶ scenes, every kernel): blocks of 32768 give 2–12 %
+#: more scenes per CPU-second than 8192 on one thread, and two threads do 1.1–1.3x the
+#: scenes of one (a width sweep 0.94x), where with 8192 (loops of ~4 µs between GIL
+#: hand-overs) two threads did no more than one; 2048 and 4096 are slower still.
+BLOCK = 32768
 
 
 def _default_threads() -> int:
