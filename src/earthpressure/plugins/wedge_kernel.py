@@ -173,18 +173,20 @@ def _cubic_minima(a3: F64, a2: F64, a1: F64, a0: F64, scale: F64) -> tuple[F64, 
         small = np.abs(a3) * scale * scale * scale <= 1e-9 * others
         a3s = np.where(small | (a3 == 0), 1.0, a3)
         b, c, d = a2 / a3s, a1 / a3s, a0 / a3s
-        shift = -b / 3.0  # t = y + shift removes the quadratic term
+        # (x / −3.0 and x * −0.5 round the same real numbers as −x / 3.0 and −x / 2.0: the
+        # same bits, one pass fewer each)
+        shift = b / -3.0  # t = y + shift removes the quadratic term
         p = c - b * b / 3.0
         q = (2.0 / 27.0) * b * b * b - b * c / 3.0 + d
         p3 = p / 3.0
         disc = 0.25 * q * q + p3 * p3 * p3
         three = disc <= 0
         # one real root (disc > 0): u = cbrt(−q/2 − sign(q)√disc), y = u − p/(3u)
-        u = np.cbrt(-q / 2.0 - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q))
+        u = np.cbrt(q * -0.5 - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q))
         y1 = np.where(u != 0, u - p / (3.0 * u), 0.0)
         # three real roots (disc <= 0): y = m cos(ang − 2πk/3); k = 0 largest, k = 2 smallest
         pm = np.minimum(p, 0.0)
-        m = 2.0 * np.sqrt(-pm / 3.0)
+        m = 2.0 * np.sqrt(pm / -3.0)
         arg = np.where(pm < 0, 3.0 * q / (pm * m), 0.0)
         ang = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
         # libm's cosine (6–8 ns a value, not vectorised) only on the rows with three real
