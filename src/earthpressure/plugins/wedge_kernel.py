@@ -636,11 +636,11 @@ def _solve_block(
     ng = w_t * d_t + 0.5 * kp1m * h_t * h_t * f_t
     nq = Q * (Bs * d_t + kp1m * h_t * f_t)
     ts = np.where(trap, 1.0, t_star)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # (the branch not selected)
         inv_trap = g / (cm - sm * tt)
         f_tri = g * (spm + ts * cpm) / (ts * (cm - sm * ts))
-    e_g = np.where(trap, ng * inv_trap, HH * f_tri)
-    e_q = np.where(trap, nq * inv_trap, QH * f_tri)
+        e_g = np.where(trap, ng * inv_trap, HH * f_tri)
+        e_q = np.where(trap, nq * inv_trap, QH * f_tri)
     h = np.where(trap, h_t, 0.0)
     with np.errstate(divide="ignore"):
         weight = np.where(trap, g * w_t + q * Bs, (g * HH + q * H) / ts)
