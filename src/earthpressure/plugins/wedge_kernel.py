@@ -69,18 +69,24 @@ REGIMES = ("trapezoid", "triangle", "kink")
 
 
 def coulomb_kp_level(
-    phi: F64, delta: F64, cos_sum: F64 | None = None, sin_phi: F64 | None = None
+    phi: F64,
+    delta: F64,
+    cos_sum: F64 | None = None,
+    sin_phi: F64 | None = None,
+    sin_sum: F64 | None = None,
 ) -> F64:
     """Coulomb Kp for a vertical wall and level ground (radians in).
 
     Kp = cos²φ / [cos δ (1 − √r)²], r = sin(φ+δ) sin φ / cos δ; since
     1 − r = cos(φ+δ) cos φ / cos δ this is Kp = cos δ (1 + √r)² / cos²(φ+δ), which
     keeps full accuracy as φ + δ → 90°. ``cos_sum`` may pass cos(φ+δ) computed more
-    accurately by the caller (from degrees), ``sin_phi`` sin φ already computed.
+    accurately by the caller (from degrees), ``sin_phi`` sin φ and ``sin_sum`` sin(φ+δ)
+    already computed.
     """
     cd = np.cos(delta)
     sp = np.sin(phi) if sin_phi is None else sin_phi
-    root = np.sqrt(np.sin(phi + delta) * sp / cd)
+    ss = np.sin(phi + delta) if sin_sum is None else sin_sum
+    root = np.sqrt(ss * sp / cd)
     cs = np.cos(phi + delta) if cos_sum is None else cos_sum
     return cd * (1.0 + root) ** 2 / (cs * cs)
 
@@ -91,18 +97,19 @@ def coulomb_tan_critical(
     sin_phi: F64 | None = None,
     cos_phi: F64 | None = None,
     sin_sum: F64 | None = None,
+    cos_delta: F64 | None = None,
 ) -> F64:
     """tan θc of Coulomb's passive critical plane (vertical wall, level ground).
 
     tan θc = [−sin φ s + √(sin φ s cos δ)]/(cos φ s), s = sin(φ+δ), rationalised as
     sin φ (cos δ − sin φ s) / (cos φ (sin φ s + √(sin φ s cos δ))): no cancellation.
     sin φ·s does not underflow as φ >= _TINY = 1e-150 rad (θc → 45° − φ/2 as φ → 0).
-    Already computed sin φ, cos φ, sin(φ+δ) may be passed in.
+    Already computed sin φ, cos φ, sin(φ+δ), cos δ may be passed in.
     """
     s = np.sin(phi + delta) if sin_sum is None else sin_sum
     sp = np.sin(phi) if sin_phi is None else sin_phi
     cp = np.cos(phi) if cos_phi is None else cos_phi
-    cd = np.cos(delta)
+    cd = np.cos(delta) if cos_delta is None else cos_delta
     sps = sp * s
     return sp * (cd - sps) / (cp * (sps + np.sqrt(sps * cd)))
 
@@ -116,6 +123,38 @@ def _quadratic_roots(a2: F64, a1: F64, a0: F64) -> tuple[F64, F64]:
         r1 = np.where(a2 != 0, qd / a2, np.where(a1 != 0, -a0 / a1, np.nan))
         r2 = np.where(qd != 0, a0 / qd, np.nan)
     return r1, r2
+
+
+def _gather(a: F64 | float, idx: NDArray[np.intp], shape: tuple[int, ...]) -> F64 | float:
+    """The values of ``a`` (broadcast to ``shape``) at the flat indices ``idx``."""
+    if isinstance(a, float) or a.ndim == 0:
+        return a
+    if a.shape == shape and len(shape) == 1:  # a block's column
+        return a[idx]
+    return np.broadcast_to(a, shape).reshape(-1)[idx]
+
+
+def on_rows(
+    mask: NDArray[np.bool_] | bool,
+    fn: Callable[..., F64],
+    args: Sequence[F64 | float],
+    fill: float = 0.0,
+) -> F64:
+    """``fn(*args)``, a term that only some scenes have (cohesion): ``fn`` must be
+    element-wise, defined on every row and equal to ``fill`` where ``mask`` does not hold.
+    Where the mask holds on at most half of the rows, ``fn`` is evaluated on those rows
+    only (gathered), else on all of them: the same bits either way."""
+    shape = np.broadcast(mask, *args).shape
+    m = np.broadcast_to(mask, shape).reshape(-1)
+    count = int(np.count_nonzero(m))
+    if 2 * count > m.size:  # gathering would cost more than it saves
+        return np.asarray(fn(*args), dtype=np.float64)
+    out = np.full(shape, fill)
+    if count:
+        idx = np.flatnonzero(m)
+        sub = [_gather(a, idx, shape) for a in args]
+        out.reshape(-1)[idx] = fn(*sub)
+    return out
 
 
 def _cubic_minima(a3: F64, a2: F64, a1: F64, a0: F64, scale: F64) -> tuple[F64, F64]:
@@ -134,22 +173,33 @@ def _cubic_minima(a3: F64, a2: F64, a1: F64, a0: F64, scale: F64) -> tuple[F64, 
         small = np.abs(a3) * scale * scale * scale <= 1e-9 * others
         a3s = np.where(small | (a3 == 0), 1.0, a3)
         b, c, d = a2 / a3s, a1 / a3s, a0 / a3s
-        shift = -b / 3.0  # t = y + shift removes the quadratic term
+        # (x / −3.0 and x * −0.5 round the same real numbers as −x / 3.0 and −x / 2.0: the
+        # same bits, one pass fewer each)
+        shift = b / -3.0  # t = y + shift removes the quadratic term
         p = c - b * b / 3.0
         q = (2.0 / 27.0) * b * b * b - b * c / 3.0 + d
         p3 = p / 3.0
         disc = 0.25 * q * q + p3 * p3 * p3
         three = disc <= 0
         # one real root (disc > 0): u = cbrt(−q/2 − sign(q)√disc), y = u − p/(3u)
-        u = np.cbrt(-q / 2.0 - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q))
+        u = np.cbrt(q * -0.5 - np.copysign(np.sqrt(np.maximum(disc, 0.0)), q))
         y1 = np.where(u != 0, u - p / (3.0 * u), 0.0)
         # three real roots (disc <= 0): y = m cos(ang − 2πk/3); k = 0 largest, k = 2 smallest
         pm = np.minimum(p, 0.0)
-        m = 2.0 * np.sqrt(-pm / 3.0)
+        m = 2.0 * np.sqrt(pm / -3.0)
         arg = np.where(pm < 0, 3.0 * q / (pm * m), 0.0)
         ang = np.arccos(np.clip(arg, -1.0, 1.0)) / 3.0
-        r_hi = np.where(three, m * np.cos(ang), y1) + shift
-        r_lo = np.where(three, m * np.cos(ang - 4.0 * np.pi / 3.0) + shift, np.nan)
+        # libm's cosine (6–8 ns a value, not vectorised) only on the rows with three real
+        # roots where they are few (2 % of a width × displacement sweep, 60 % of random
+        # scenes); it is evaluated value by value, so the bits are those of a full call
+        c_hi, c_lo = ang, ang - 4.0 * np.pi / 3.0
+        if 2 * np.count_nonzero(three) < np.size(three):
+            c_hi = np.cos(c_hi, out=np.zeros(np.shape(c_hi)), where=three)
+            c_lo = np.cos(c_lo, out=np.zeros(np.shape(c_lo)), where=three)
+        else:
+            c_hi, c_lo = np.cos(c_hi), np.cos(c_lo)
+        r_hi = np.where(three, m * c_hi, y1) + shift
+        r_lo = np.where(three, m * c_lo + shift, np.nan)
     if not np.any(small):
         return r_hi, r_lo
     # the quadratic's roots where the cubic term is negligible (rare: a few per thousand),
@@ -188,16 +238,6 @@ class WedgeSolution:
     slip_angle: Num = math.nan  # θ [deg]
 
 
-def _numerator(
-    t: F64, H: F64, B: F64, Q: F64, sp: F64, cp: F64, kp1: F64, c1: F64, s1: F64
-) -> tuple[F64, F64]:
-    """(N_γ, N_q)(t) of the passive trapezoid family (E = γ N / (c − s t)), Q = q/γ."""
-    h = H - B * t
-    ng = (B * H - 0.5 * B * B * t) * (sp + t * cp) + 0.5 * kp1 * h * h * (c1 - s1 * t)
-    nq = Q * (B * (sp + t * cp) + kp1 * h * (c1 - s1 * t))
-    return ng, nq
-
-
 def cohesion_coefficient(
     sin_phi: F64, cos_phi: F64, cos_sum: F64, sin_sum: F64, ratio: F64, *, passive: bool
 ) -> F64:
@@ -230,7 +270,9 @@ def cohesion_coefficient(
         # (cos δ = C cos φ + S sin φ), at θ → 90° it tends to −γ'/S; the supremum is one of
         # them where no stationary point lies above φ
         best = np.maximum(-cos_phi / (sin_phi * (C * cos_phi + S * sin_phi)), -g / S)
-        best = np.broadcast_to(best, np.shape(r1 + r2 + best))
+        best = np.broadcast_to(
+            best, np.broadcast_shapes(np.shape(r1), np.shape(r2), np.shape(best))
+        )
         for r in (r1, r2):
             ok = (r > lo) & np.isfinite(r)
             rr = np.where(ok, r, 1.0)
@@ -247,10 +289,12 @@ def coulomb_ka_level(phi: F64, delta: F64, sin_phi: F64, cos_phi: F64, sin_sum: 
 
 
 #: Arrays longer than this are solved in blocks of this size, spread over ``threads``
-#: worker threads (numpy releases the GIL). 8192 doubles (64 KiB) keep the temporaries in
-#: the cache and below glibc's mmap threshold (128 KiB): larger blocks have every
-#: temporary mapped and page-faulted afresh, 1.5x the CPU time at 32768 (measured).
-BLOCK = 8192
+#: worker threads (numpy releases the GIL during each ufunc loop). Measured on the idle
+#: two-core machine (2026-12-16, 10⁶ scenes, every kernel): blocks of 32768 give 2–12 %
+#: more scenes per CPU-second than 8192 on one thread, and two threads do 1.1–1.3x the
+#: scenes of one (a width sweep 0.94x), where with 8192 (loops of ~4 µs between GIL
+#: hand-overs) two threads did no more than one; 2048 and 4096 are slower still.
+BLOCK = 32768
 
 
 def _default_threads() -> int:
@@ -322,12 +366,16 @@ def solve_wedge(
     shape = np.broadcast_shapes(*(a.shape for a in arrs))
     soft = softening is not None and bool(np.any(arrs[14] > arrs[15]))  # a row past its peak
     same = not soft and (phi_mob_deg is None or bool(np.array_equal(arrs[7], arrs[2])))
-    cohesive = bool(np.any(arrs[8] != 0.0) or np.any(arrs[9] != 0.0) or np.any(arrs[10] != 0.0))
+    # (c_w1 does not enter in active mode: the wedge leaves the fixed wall)
+    cohesive = bool(
+        np.any(arrs[8] != 0.0) or np.any(arrs[9] != 0.0) or (not active and np.any(arrs[10] != 0.0))
+    )
     finite = bool(np.all(np.isfinite(arrs[5])))  # no row without a fixed wall
     kernel: Callable[..., WedgeSolution] = _solve_block_active if active else _solve_block
 
     def block(a: list[F64], shp: tuple[int, ...]) -> WedgeSolution:
-        """The block's solution with the derived columns (E cos δ, E/(½γH²), θ)."""
+        """The block's solution with the derived columns (E/(½γH²), θ; the kernel gives
+        E cos δ with the cos δ it has)."""
         same_here = same
         if soft:  # eq. 10 on this block
             a[7] = friction_angle_at_displacement(a[2], a[12], a[13], a[14], a[15], a[5])
@@ -336,7 +384,6 @@ def solve_wedge(
         H, g = a[0], a[1]
         return replace(
             sol,
-            horizontal_thrust=sol.thrust * np.cos(sol.wall_friction_angle * _RAD),
             coefficient=sol.thrust / (0.5 * g * H * H),
             slip_angle=np.arctan(sol.tan_theta) / _RAD,
         )
@@ -355,6 +402,14 @@ def solve_wedge(
         threads=threads,
     )
     return WedgeSolution(**out)
+
+
+def _is_plus_zero(v: ArrayLike) -> bool:
+    """Whether ``v`` is the one value +0.0 (a 0-d result of a block)."""
+    if np.ndim(v) != 0:
+        return False
+    x = float(np.asarray(v))
+    return x == 0.0 and math.copysign(1.0, x) > 0
 
 
 def in_blocks(
@@ -377,11 +432,17 @@ def in_blocks(
     flat = [a.reshape(()) if a.size == 1 else np.broadcast_to(a, shape).reshape(-1) for a in arrs]
     first = fn([a if a.ndim == 0 else a[:BLOCK] for a in flat], (BLOCK,))
     types = dtypes or {}
-    out: dict[str, NDArray[Any]] = {k: np.empty(n, dtype=types.get(k, np.float64)) for k in first}
+    # a column that is +0 for the first block (no cohesion, no crack) is allocated zeroed
+    # (calloc: its pages are mapped only if a block writes another value), others empty
+    zeros = {k for k, v in first.items() if _is_plus_zero(v)}
+    out: dict[str, NDArray[Any]] = {
+        k: (np.zeros if k in zeros else np.empty)(n, dtype=types.get(k, np.float64)) for k in first
+    }
 
     def store(res: Mapping[str, ArrayLike], sl: slice) -> None:
         for k, v in res.items():  # scalars broadcast
-            out[k][sl] = v
+            if k not in zeros or not _is_plus_zero(v):
+                out[k][sl] = v
 
     store(first, slice(0, BLOCK))
 
@@ -400,6 +461,14 @@ def in_blocks(
         for i in starts:
             run(i)
     return {k: v if v.shape == shape else v.reshape(shape) for k, v in out.items()}
+
+
+def _kc1(Cc: F64, coh: F64, cw1: F64, sp: F64, cp: F64, c_sum1: F64, s_sum1: F64) -> F64:
+    """Kpc1·c/γ of the fixed wall (Coulomb's passive c–φ wedge by superposition); 0 where
+    c = 0."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r1 = np.where(coh > 0, cw1 / coh, 0.0)
+    return Cc * cohesion_coefficient(sp, cp, c_sum1, s_sum1, r1, passive=True)
 
 
 def _solve_block(
@@ -443,26 +512,30 @@ def _solve_block(
     c, s = np.sin((90.0 - ph - d) * _RAD), np.sin(phi + de)
     tmax = c / s
     c_sum1 = np.sin((90.0 - ph - d1) * _RAD)
-    kp1 = coulomb_kp_level(phi, de1, c_sum1, sp)
+    s_sum1 = np.sin(phi + de1)
+    kp1 = coulomb_kp_level(phi, de1, c_sum1, sp, s_sum1)
     c1, s1 = np.cos(phi - de1), np.sin(phi - de1)
     HH = 0.5 * H * H
+    QH = Q * H
+    HQ = HH + QH  # (½H² + qH/γ): the triangle's load
     if cohesive:
         Cc, Cw, Cw1 = coh / g, cw / g, cw1 / g  # per unit weight [m]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r1 = np.where(coh > 0, cw1 / coh, 0.0)
         # the fixed wall's cohesion part, Coulomb's c–φ passive wedge by superposition
-        KC1 = Cc * cohesion_coefficient(sp, cp, c_sum1, np.sin(phi + de1), r1, passive=True)
+        # (0 where c = 0: evaluated on the cohesive rows only)
+        KC1 = on_rows(coh > 0, _kc1, (Cc, coh, cw1, sp, cp, c_sum1, s_sum1))
 
     # ---- triangle family: Coulomb's critical plane, or the kink if it is cut off
-    tc = coulomb_tan_critical(phi, de, sp, cp, s)
+    cd = np.cos(de)
+    tc = coulomb_tan_critical(phi, de, sp, cp, s, cd)
     if cohesive:
         # c–φ: α/t + β + γ't over (c − s t); stationary at (βs + γ'c)t² + 2αs t − αc = 0
-        al = (HH + Q * H) * sp + Cc * cp * H
-        be = (HH + Q * H) * cp + Cw * H * sp
+        al = HQ * sp + Cc * cp * H
+        be = HQ * cp + Cw * H * sp
         ga = (Cw + Cc) * cp * H
         tcc = al * c / (al * s + np.sqrt(al * al * s * s + al * c * (be * s + ga * c)))
         tc = np.where(Cc > 0, tcc, tc)
     t_tri = np.maximum(tc, tk)
+    gHQ = g * HQ
     with np.errstate(divide="ignore", invalid="ignore"):
         if cohesive:
             e_tri = np.where(
@@ -471,7 +544,7 @@ def _solve_block(
         else:
             e_tri = np.where(
                 t_tri < tmax,
-                g * (HH + Q * H) * (sp + t_tri * cp) / (t_tri * (c - s * t_tri)),
+                gHQ * (sp + t_tri * cp) / (t_tri * (c - s * t_tri)),
                 np.inf,
             )
 
@@ -480,8 +553,10 @@ def _solve_block(
     BH = Bs * H
     BB = 0.5 * Bs * Bs
     QK = Q * kp1
-    n0 = BH * sp + kp1 * HH * c1 + Q * Bs * sp + QK * H * c1
-    n1 = BH * cp - BB * sp - kp1 * (HH * s1 + BH * c1) + Q * Bs * cp - QK * (H * s1 + Bs * c1)
+    QB = Q * Bs
+    HB1 = H * s1 + Bs * c1
+    n0 = BH * sp + kp1 * HH * c1 + QB * sp + QK * H * c1
+    n1 = BH * cp - BB * sp - kp1 * (HH * s1 + BH * c1) + QB * cp - QK * HB1
     n2 = -BB * cp + kp1 * (BH * s1 + BB * c1) + QK * Bs * s1
     n3 = -kp1 * BB * s1
     if cohesive:
@@ -489,7 +564,7 @@ def _solve_block(
         # KC1 h (c1 − s1 t) and the plane's cohesion c B cos φ (1 + t²)
         v0 = (Cw + Cw1) * H
         n0 = n0 + (v0 * sp + KC1 * H * c1 + Cc * cp * Bs)
-        n1 = n1 + (v0 * cp - Cw1 * Bs * sp - KC1 * (H * s1 + Bs * c1))
+        n1 = n1 + (v0 * cp - Cw1 * Bs * sp - KC1 * HB1)
         n2 = n2 + (-Cw1 * Bs * cp + KC1 * Bs * s1 + Cc * cp * Bs)
     a3 = -2.0 * s * n3
     a2 = 3.0 * c * n3 - s * n2
@@ -497,10 +572,11 @@ def _solve_block(
     a0 = c * n1 + s * n0
     best_e = g * n0 / c if all_finite else np.where(finite, g * n0 / c, np.inf)  # θ → 0
     best_t = np.zeros(shape)
+    a3_3, a2_2 = 3.0 * a3, 2.0 * a2  # P'(t) = (3 a3 t + 2 a2) t + a1
     for r in _cubic_minima(a3, a2, a1, a0, hi):
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             f = ((a3 * r + a2) * r + a1) * r + a0  # one Newton step on P
-            fp = (3.0 * a3 * r + 2.0 * a2) * r + a1
+            fp = (a3_3 * r + a2_2) * r + a1
             r = r - np.divide(f, fp, out=np.zeros(np.shape(f)), where=fp != 0)
             # E at the candidate (any value where it is not a candidate: not selected)
             e_r = g * (((n3 * r + n2) * r + n1) * r + n0) / (c - s * r)
@@ -515,7 +591,7 @@ def _solve_block(
     regime = use_tri * (TRIANGLE + (tc < tk).astype(np.int64))  # TRIANGLE = 1, KINK = 2
     with np.errstate(divide="ignore"):
         crit_width = H / tc
-        coulomb = g * (HH + Q * H) * (sp + tc * cp) / (tc * (c - s * tc))
+        coulomb = gHQ * (sp + tc * cp) / (tc * (c - s * tc))
         if cohesive:
             coulomb = np.where(Cc > 0, g * (al / tc + be + ga * tc) / (c - s * tc), coulomb)
 
@@ -523,12 +599,13 @@ def _solve_block(
     kc1m: F64 | float = KC1 if cohesive else 0.0
     if same:
         dm_deg, pm_deg = d, ph
-        spm, cpm, cm, sm, kp1m, c1m, s1m = sp, cp, c, s, kp1, c1, s1
+        spm, cpm, cm, sm, kp1m, c1m, s1m, cdm = sp, cp, c, s, kp1, c1, s1, cd
     else:
         dm_deg = np.minimum(d, pm_deg)
         d1m_deg = np.minimum(d1, pm_deg)
         pm, dm, d1m = np.maximum(pm_deg * _RAD, _TINY), dm_deg * _RAD, d1m_deg * _RAD
         spm, cpm = np.sin(pm), np.cos(pm)
+        cdm = np.cos(dm)
         cm, sm = np.sin((90.0 - pm_deg - dm_deg) * _RAD), np.sin(pm + dm)
         at_peak = kp1_peak != 0.0
         if np.any(at_peak):
@@ -538,12 +615,11 @@ def _solve_block(
             kp1m, c1m, s1m = kp1, c1p, s1p
         else:  # Kp1 at φ(S), δ1 capped at it
             c_sum1m = np.sin((90.0 - pm_deg - d1m_deg) * _RAD)
-            kp1m = coulomb_kp_level(pm, d1m, c_sum1m, spm)
+            s_sum1m = np.sin(pm + d1m)
+            kp1m = coulomb_kp_level(pm, d1m, c_sum1m, spm, s_sum1m)
             c1m, s1m = np.cos(pm - d1m), np.sin(pm - d1m)
             if cohesive:
-                kc1m = Cc * cohesion_coefficient(
-                    spm, cpm, c_sum1m, np.sin(pm + d1m), r1, passive=True
-                )
+                kc1m = on_rows(coh > 0, _kc1, (Cc, coh, cw1, spm, cpm, c_sum1m, s_sum1m))
             if np.any(at_peak):
                 kp1m = np.where(at_peak, kp1, kp1m)
                 c1m = np.where(at_peak, c1p, c1m)
@@ -552,21 +628,27 @@ def _solve_block(
                     kc1m = np.where(at_peak, KC1, kc1m)
     trap = regime == TRAPEZOID
     tt = t_star * trap  # t_star is finite and >= 0: exactly np.where(trap, t_star, 0.0)
-    ng, nq = _numerator(tt, H, Bs, Q, spm, cpm, kp1m, c1m, s1m)
+    # (N_γ, N_q)(t) of the trapezoid family (E = γ N / (c − s t)) at tt
+    h_t = H - Bs * tt  # the plane's depth at the fixed wall
+    w_t = BH - BB * tt  # the trapezoid's area / B
+    d_t = spm + tt * cpm  # ∝ sin(θ + φ)
+    f_t = c1m - s1m * tt  # ∝ cos(θ + φ − δ1)
+    ng = w_t * d_t + 0.5 * kp1m * h_t * h_t * f_t
+    nq = Q * (Bs * d_t + kp1m * h_t * f_t)
     ts = np.where(trap, 1.0, t_star)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore"):  # (the branch not selected)
         inv_trap = g / (cm - sm * tt)
         f_tri = g * (spm + ts * cpm) / (ts * (cm - sm * ts))
-    e_g = np.where(trap, ng * inv_trap, HH * f_tri)
-    e_q = np.where(trap, nq * inv_trap, Q * H * f_tri)
-    h = np.where(trap, H - Bs * tt, 0.0)
+        e_g = np.where(trap, ng * inv_trap, HH * f_tri)
+        e_q = np.where(trap, nq * inv_trap, QH * f_tri)
+    h = np.where(trap, h_t, 0.0)
     with np.errstate(divide="ignore"):
-        weight = np.where(trap, g * (BH - BB * tt) + q * Bs, (g * HH + q * H) / ts)
+        weight = np.where(trap, g * w_t + q * Bs, (g * HH + q * H) / ts)
     e1 = kp1m * (0.5 * g * h * h + q * h)  # h = 0 off the trapezoid family
     thrust = e_g + e_q
     e_c: F64 | float = 0.0
     if cohesive:
-        nc_trap = (Cw * H + Cw1 * h) * (spm + tt * cpm) + kc1m * h * (c1m - s1m * tt)
+        nc_trap = (Cw * H + Cw1 * h) * d_t + kc1m * h * f_t
         nc_trap = nc_trap + Cc * cpm * Bs * (1.0 + tt * tt)
         with np.errstate(divide="ignore", invalid="ignore"):
             nc_tri = (Cc * cpm * H * (1.0 + ts * ts) / ts + Cw * H * (spm + ts * cpm)) / (
@@ -577,13 +659,14 @@ def _solve_block(
         e1 = e1 + np.where(trap, g * kc1m * h, 0.0)
     return WedgeSolution(
         thrust=thrust,
+        horizontal_thrust=thrust * cdm,
         thrust_gamma=e_g,
         thrust_q=e_q,
         tan_theta=t_star,
         regime=regime,
         weight=weight,
         fixed_wall_reaction=e1,
-        intersection_depth=np.where(trap, h, np.nan),
+        intersection_depth=np.where(trap, h_t, np.nan),
         critical_width=crit_width,
         coulomb_thrust=coulomb,
         friction_angle=np.asarray(pm_deg, dtype=np.float64),
@@ -641,22 +724,26 @@ def _solve_block_active(
     z0: F64 = np.zeros(())
     if cohesive:
         Cc, Cw = coh / g, cw / g
-        z0 = active_crack_depth(H, g, q, coh, cw, sp, cp, phi, de, C, S)
+        # 0 where c = 0: evaluated on the cohesive rows only
+        z0 = on_rows(coh > 0, active_crack_depth, (H, g, q, coh, cw, sp, cp, phi, de, C, S))
     L = H - z0  # the wall's contact length below the crack
     tk = np.where(finite, L / Bs, 0.0)
 
     # ---- triangle family (t >= tk): (−α/t + β − γ't)/(C + S t), stationary where
     # (βS + γ'C) t² − 2αS t − αC = 0
-    A = 0.5 * (H + z0) * L + Q * L
+    hl = 0.5 * (H + z0) * L  # the triangle's area below the crack / tan θ
+    QL = Q * L
+    CwL = Cw * L
+    A = hl + QL
     al = A * sp + Cc * cp * L
-    be = A * cp + Cw * L * sp
+    be = A * cp + CwL * sp
     ga = (Cw + Cc) * cp * L
     a2 = be * S + ga * C
     with np.errstate(divide="ignore", invalid="ignore"):
         qd = al * S + np.sqrt(al * al * S * S + al * C * a2)  # NaN: no stationary point
         ra = np.where(a2 > 0, qd / a2, np.inf)
         rb = -al * C / qd
-    tc = np.full(np.shape(ra + rb), np.nan)
+    tc = np.full(np.broadcast_shapes(np.shape(ra), np.shape(rb)), np.nan)
     ec = np.full(np.shape(tc), -np.inf)
     for r in (ra, rb):
         ok = (r > tlo) & np.isfinite(r)
@@ -674,13 +761,14 @@ def _solve_block_active(
     # ---- trapezoid family on (tan φ, tk): N(t) = (W − C_w)(t cos φ − sin φ) − c B cos φ (1+t²)
     BH = Bs * H
     BB = 0.5 * Bs * Bs
-    w0 = BH + Q * Bs - Cw * L
+    QB = Q * Bs
+    w0 = BH + QB - CwL
     w1 = -BB
     G = Cc * cp * Bs
     n0 = -w0 * sp - G
     n1 = w0 * cp - w1 * sp
     n2 = w1 * cp - G
-    best_e = np.full(np.shape(n0 + tk), -np.inf)
+    best_e = np.full(np.broadcast_shapes(np.shape(n0), np.shape(tk)), -np.inf)
     best_t = np.zeros(np.shape(best_e))
     for r in _quadratic_roots(n2 * S, 2.0 * n2 * C, n1 * C - S * n0):
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
@@ -700,7 +788,7 @@ def _solve_block_active(
     # ---- the thrust on the critical plane with the mobilised friction angle
     if same:
         dm_deg, pm_deg = d, ph
-        spm, cpm, Cm, Sm = sp, cp, C, S
+        spm, cpm, Cm, Sm, dm = sp, cp, C, S, de
     else:
         dm_deg = np.minimum(d, pm_deg)
         pm, dm = np.maximum(pm_deg * _RAD, _TINY), dm_deg * _RAD
@@ -709,38 +797,45 @@ def _solve_block_active(
     trap = regime == TRAPEZOID
     tt = np.where(trap, t_star, 0.0)
     ts = np.where(trap, 1.0, t_star)
-    t = np.where(trap, tt, ts)
+    t = t_star  # = np.where(trap, tt, ts)
     drive = t * cpm - spm  # ∝ sin(θ − φ)
+    w_t = BH - BB * tt  # the trapezoid's area / B
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = g / (Cm + Sm * t)
-        e_g = np.where(trap, (BH - BB * tt) * drive, 0.5 * (H + z0) * L * drive / ts) * inv
-        e_q = np.where(trap, Q * Bs * drive, Q * L * drive / ts) * inv
+        e_g = np.where(trap, w_t * drive, hl * drive / ts) * inv
+        e_q = np.where(trap, QB * drive, QL * drive / ts) * inv
+        adh = -CwL * drive  # the wall adhesion's part, −(c_w/γ) L (t cos φ − sin φ)
         e_c = (
             np.where(
                 trap,
-                -Cw * L * drive - Cc * cpm * Bs * (1.0 + tt * tt),
-                -Cw * L * drive - Cc * cpm * L * (1.0 + ts * ts) / ts,
+                adh - Cc * cpm * Bs * (1.0 + tt * tt),
+                adh - Cc * cpm * L * (1.0 + ts * ts) / ts,
             )
             * inv
         )
-        weight = np.where(trap, g * (BH - BB * tt) + q * Bs, (g * 0.5 * (H + z0) + q) * L / ts)
+        weight = np.where(trap, g * w_t + q * Bs, (g * 0.5 * (H + z0) + q) * L / ts)
     total = e_g + e_q + e_c
     held = total <= 0.0  # the soil stands by itself: no thrust on the wall
-    zero = np.zeros(np.shape(total))
+    thrust = total
+    if np.any(held):
+        zero = np.zeros(np.shape(total))
+        thrust = np.where(held, zero, total)
+        e_g, e_q, e_c = (np.where(held, zero, x) for x in (e_g, e_q, e_c))
     return WedgeSolution(
-        thrust=np.where(held, zero, total),
-        thrust_gamma=np.where(held, zero, e_g),
-        thrust_q=np.where(held, zero, e_q),
+        thrust=thrust,
+        horizontal_thrust=thrust * np.cos(dm),
+        thrust_gamma=e_g,
+        thrust_q=e_q,
         tan_theta=t_star,
         regime=regime,
         weight=weight,
-        fixed_wall_reaction=zero,
+        fixed_wall_reaction=np.zeros(()),
         intersection_depth=np.where(trap, H - Bs * tt, np.nan),
         critical_width=crit_width,
         coulomb_thrust=coulomb,
         friction_angle=np.asarray(pm_deg, dtype=np.float64),
         wall_friction_angle=np.asarray(dm_deg, dtype=np.float64),
-        thrust_c=np.where(held, zero, e_c),
+        thrust_c=np.asarray(e_c, dtype=np.float64),
         crack_depth=np.asarray(z0, dtype=np.float64),
     )
 
