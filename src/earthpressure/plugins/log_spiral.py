@@ -1008,17 +1008,24 @@ def _domain_reason(
         return f"treats passive and active pressure only, not {mode} (use at-rest)"
     if c > 0 and beta != 0:
         return "treats cohesion on level ground only (backfill.slope = 0 with soil.cohesion > 0)"
-    lo, hi = DOMAIN["friction_angle"]
+    return _range_reason(DOMAIN, phi, alpha, beta, "")
+
+
+def _range_reason(
+    domain: Mapping[str, tuple[float, float]], phi: float, alpha: float, beta: float, tag: str
+) -> str | None:
+    """Why φ, α or β lies outside ``domain`` (None if none does); ``tag`` heads the text."""
+    lo, hi = domain["friction_angle"]
     if not lo <= phi <= hi:
-        return f"needs {lo:g} <= soil.friction_angle φ <= {hi:g}, got {phi:g}"
-    lo, hi = DOMAIN["batter"]
+        return f"{tag}needs {lo:g} <= soil.friction_angle φ <= {hi:g}, got {phi:g}"
+    lo, hi = domain["batter"]
     if not lo <= alpha <= hi:
-        return f"needs {lo:g} <= wall.batter α <= {hi:g}, got {alpha:g} (use coulomb)"
-    lo, hi = DOMAIN["slope_over_phi"]
+        return f"{tag}needs {lo:g} <= wall.batter α <= {hi:g}, got {alpha:g} (use coulomb)"
+    lo, hi = domain["slope_over_phi"]
     if not lo * phi <= beta <= hi * phi:
         return (
-            f"needs {lo:g}·φ <= backfill.slope β <= {hi:g}·φ ({lo * phi:.4g} … {hi * phi:.4g}), "
-            f"got {beta:g} (use coulomb)"
+            f"{tag}needs {lo:g}·φ <= backfill.slope β <= {hi:g}·φ "
+            f"({lo * phi:.4g} … {hi * phi:.4g}), got {beta:g} (use coulomb)"
         )
     return None
 
@@ -1027,18 +1034,9 @@ def _active_reason(
     phi: float, delta: float, alpha: float, beta: float, c: float, q: float
 ) -> str | None:
     """Why the active family does not treat these inputs (None if it does)."""
-    lo, hi = ACTIVE_DOMAIN["friction_angle"]
-    if not lo <= phi <= hi:
-        return f"active: needs {lo:g} <= soil.friction_angle φ <= {hi:g}, got {phi:g}"
-    lo, hi = ACTIVE_DOMAIN["batter"]
-    if not lo <= alpha <= hi:
-        return f"active: needs {lo:g} <= wall.batter α <= {hi:g}, got {alpha:g} (use coulomb)"
-    lo, hi = ACTIVE_DOMAIN["slope_over_phi"]
-    if not lo * phi <= beta <= hi * phi:
-        return (
-            f"active: needs {lo:g}·φ <= backfill.slope β <= {hi:g}·φ "
-            f"({lo * phi:.4g} … {hi * phi:.4g}), got {beta:g} (use coulomb)"
-        )
+    why = _range_reason(ACTIVE_DOMAIN, phi, alpha, beta, "active: ")
+    if why is not None:
+        return why
     if delta < beta:
         return (
             f"active: needs wall.friction_angle δ >= backfill.slope β = {beta:g} "
