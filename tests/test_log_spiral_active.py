@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_log_spiral import _cols, _one  # the same scene columns as the passive tests
 from typer.testing import CliRunner
 
 import earthpressure as ep
@@ -36,20 +37,6 @@ from earthpressure.plugins.log_spiral import (
 from earthpressure.testing.reference import brute_force_log_spiral_active
 
 _RAD = math.pi / 180.0
-
-
-def _cols(phi, d, a=0.0, b=0.0, q=0.0, c=0.0, H=1.0, g=2.0):
-    n = np.broadcast(phi, d, a, b, q, c, H, g).shape
-    f = lambda x: np.broadcast_to(np.asarray(x, dtype=float), n)  # noqa: E731
-    return {
-        "wall.height": f(H), "soil.unit_weight": f(g), "soil.friction_angle": f(phi),
-        "wall.friction_angle": f(d), "wall.batter": f(a), "backfill.slope": f(b),
-        "backfill.surcharge": f(q), "soil.cohesion": f(c),
-    }  # fmt: skip
-
-
-def _one(phi, d, a=0.0, b=0.0, q=0.0, c=0.0, H=1.0, g=2.0):
-    return {k: float(v) for k, v in _cols(phi, d, a, b, q, c, H, g).items()}
 
 
 def _scene(phi=30.0, d=0.0, a=0.0, b=0.0, q=0.0, c=0.0, H=6.0, mode="active", **bf):
@@ -197,8 +184,9 @@ def test_vector_equals_scalar(sc, c):
     # Θ* of a flat maximum is ill-conditioned, but both solves take the bracket's end
     # nearer the root of dE/dΘ: the same Θ* (up to 1e-7 rad apart when they took the end
     # with the larger E, which on a flat maximum is rounding); next to the plane limit
-    # (δ = 0, α ~ −1e-7°) dE/dΘ at Θ = 0 is rounding and Θ* ~ 1e-9 rad either way
-    assert float(v.theta[0]) == pytest.approx(s.theta, rel=1e-9, abs=1e-8)
+    # (δ = 0, α ~ −1e-7°; δ = β ~ 1e-6°) dE/dΘ at Θ = 0 is rounding and one solve may stay
+    # at Θ = 0 while the other moves to Θ* (up to 2.4e-8 rad seen): 1e-6 rad absolute
+    assert float(v.theta[0]) == pytest.approx(s.theta, rel=1e-9, abs=1e-6)
 
 
 def test_vector_equals_scalar_on_a_block_of_random_scenes():
@@ -238,10 +226,11 @@ def test_active_never_below_planar_coulomb(sc):
 @settings(max_examples=60, deadline=None)
 @given(st.floats(5, 55), st.floats(0, 1))
 def test_close_to_coulomb_on_level_ground(phi, r):
-    """Vertical wall, level ground: within 6 % above Coulomb (most at δ = φ = 55°)."""
+    """Vertical wall, level ground: never below Coulomb and within 3.5 % above it (on a
+    51 × 41 grid of φ = 5…55°, δ/φ = 0…1 the most is 3.27 %, at δ = φ = 55°)."""
     d = r * phi
     e = solve_spiral_active_scalar(_one(phi, d)).thrust
-    assert 1 - 1e-12 <= e / float(K.coulomb_ka(phi, d)) <= 1.06
+    assert 1 - 1e-12 <= e / float(K.coulomb_ka(phi, d)) <= 1.035
 
 
 @settings(max_examples=60, deadline=None)
