@@ -1169,12 +1169,7 @@ class LogSpiral(FailureMechanism):
                     f"narrow backfill: the Rankine zone is confined by the fixed wall; critical "
                     f"width {sol.critical_width:.4g} m"
                 )
-        if scene.wall.displacement > 0:
-            notes.append("limit state: the displacement S is not used (fully mobilised)")
-        if scene.soil.softening is not None:
-            notes.append("peak friction angle used; softening is treated by narrow-wedge")
-        if scene.soil.cohesion > 0:
-            notes.append("no wall adhesion assumed (conservative)")
+        notes += _limit_state_notes(scene)
         return linear_result(
             mechanism=self.name,
             mode=scene.mode,
@@ -1218,12 +1213,7 @@ class LogSpiral(FailureMechanism):
                 f"the fixed wall at B = {width:g} m cuts the mechanism (reach "
                 f"{sol.critical_width:.4g} m): not taken into account"
             )
-        if scene.wall.displacement > 0:
-            notes.append("limit state: the displacement S is not used (fully mobilised)")
-        if scene.soil.softening is not None:
-            notes.append("peak friction angle used; softening is treated by narrow-wedge")
-        if scene.soil.cohesion > 0:
-            notes.append("no wall adhesion assumed (conservative)")
+        notes += _limit_state_notes(scene)
         zc = float(sol.crack)
         details = {
             "K": float(sol.thrust_gamma) / (0.5 * g * H * H),
@@ -1329,6 +1319,18 @@ def _lever(eg: Any, eq: Any, e: Any, h: Any) -> Any:
     """Height above the heel of E_γ at h/3 and E_q at h/2 (0 where E = 0: cracked)."""
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(e > 0, (eg * h / 3 + eq * h / 2) / e, 0.0)
+
+
+def _limit_state_notes(scene: Scene) -> list[str]:
+    """What both modes' results say of the inputs the mechanism does not use."""
+    notes = []
+    if scene.wall.displacement > 0:
+        notes.append("limit state: the displacement S is not used (fully mobilised)")
+    if scene.soil.softening is not None:
+        notes.append("peak friction angle used; softening is treated by narrow-wedge")
+    if scene.soil.cohesion > 0:
+        notes.append("no wall adhesion assumed (conservative)")
+    return notes
 
 
 def _check_columns(c: Mapping[str, NDArray[np.float64]], mode: str) -> None:
